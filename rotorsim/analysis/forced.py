@@ -1,0 +1,100 @@
+"""Forced response to unbalance and gravity (Sec. 5, Eqs. 36-40)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..system import System
+
+STANDARD_GRAVITY = (-9.80665, 0.0)
+
+
+def unbalance_response(system: System, speed: float) -> np.ndarray:
+    """Steady unbalance response q_m (constant in R) at speed Ω (rad/s), Eq. (36).
+
+    q_m = (K + ΩD − Ω²N)⁻¹ Ω² U.
+    """
+    system.require_isotropic("unbalance response (Eq. 36)")
+    return np.linalg.solve(system.stiffness(speed), speed**2 * system.U)
+
+
+def gravity_response(system: System, speed: float, gravity=STANDARD_GRAVITY) -> tuple[np.ndarray, np.ndarray]:
+    """Steady gravity response q = q_c cos Ωt + q_s sin Ωt in R, Eqs. (37)-(39); returns (q_c, q_s).
+
+    Notes
+    -----
+    With the erratum of PAPER-NOTES the complex coefficient keeps the Coriolis and
+    gyroscopic term:  [(K + ΩD − Ω²N − Ω²M) − jΩ(C + ΩG)] (q_c + j q_s) = Q_c + j Q_s.
+    Gravity (g_y, g_z) is the stationary acceleration (m/s²), −y by default (Eq. 4).
+    """
+    system.require_isotropic("gravity response (Eq. 39)")
+    Qc = system.gravity_load(0.0, gravity)
+    Qs = system.gravity_load(0.5 * np.pi, gravity)
+    A = system.stiffness(speed) - speed**2 * system.M - 1j * speed * system.damping(speed)
+    if system.has_loss:
+        A = A - 1j * system.K_loss
+    qc = np.linalg.solve(A, Qc + 1j * Qs)
+    return qc.real, qc.imag
+
+
+@dataclass(frozen=True)
+class NodeResponse:
+    """Steady response amplitudes at user nodes, each array (speeds, nodes).
+
+    Attributes
+    ----------
+    speed : (speeds,) rad/s
+    nodes : 1-based node numbers of the columns
+    unbalance : radius of the synchronous (1×) unbalance orbit; constant offset in R (m)
+    unbalance_phase : angle of the offset in R, atan2(Z, Y) (rad)
+    gravity_static_y, gravity_static_z : static sag in the stationary frame (m)
+    gravity_2x : amplitude of the twice-per-revolution circle in the stationary frame (m)
+    gravity_rotating_y, gravity_rotating_z : 1× amplitudes of Y and Z in R (m)
+    """
+
+    speed: np.ndarray
+    nodes: tuple[int, ...]
+    unbalance: np.ndarray
+    unbalance_phase: np.ndarray
+    gravity_static_y: np.ndarray
+    gravity_static_z: np.ndarray
+    gravity_2x: np.ndarray
+    gravity_rotating_y: np.ndarray
+    gravity_rotating_z: np.ndarray
+
+
+def _physical(system: System, q: np.ndarray) -> np.ndarray:
+    return q if system.basis is None else system.basis @ q
+
+
+def response_sweep(system: System, speeds, nodes=None, gravity=STANDARD_GRAVITY) -> NodeResponse:
+    """Unbalance (Eq. 36) and gravity (Eq. 39) response at ``speeds`` (rad/s), by node, both frames.
+
+    Notes
+    -----
+    Eq. (40) and the frame transformation: a constant offset (Y, Z) in R is a 1×
+    circle of radius |Y + jZ| in S; the 1× gravity response in R, with
+    A = Y_c + jZ_c and B = Y_s + jZ_s, is the static sag (A + jB)/2 plus a 2×
+    circle of radius |A − jB|/2 in S.
+    """
+    speeds = np.atleast_1d(np.asarray(speeds, dtype=float))
+    nodes = tuple(system.user_nodes if nodes is None else nodes)
+    n_fe = system.n_fe_nodes
+    idx = np.array([system.station_fe_node[k - 1] for k in nodes])
+    iy, iz = 2 * idx, 2 * n_fe + 2 * idx
+    out = {k: np.zeros((len(speeds), len(nodes))) for k in ("ub", "ph", "sy", "sz", "g2", "ry", "rz")}
+    for i, speed in enumerate(speeds):
+        qm = _physical(system, unbalance_response(system, speed))
+        p = qm[iy] + 1j * qm[iz]
+        out["ub"][i], out["ph"][i] = np.abs(p), np.angle(p)
+        qc, qs = gravity_response(system, speed, gravity)
+        qc, qs = _physical(system, qc), _physical(system, qs)
+        A, B = qc[iy] + 1j * qc[iz], qs[iy] + 1j * qs[iz]
+        sag = 0.5 * (A + 1j * B)
+        out["sy"][i], out["sz"][i] = sag.real, sag.imag
+        out["g2"][i] = 0.5 * np.abs(A - 1j * B)
+        out["ry"][i] = np.abs(qc[iy] + 1j * qs[iy])
+        out["rz"][i] = np.abs(qc[iz] + 1j * qs[iz])
+    return NodeResponse(speeds, nodes, out["ub"], out["ph"], out["sy"], out["sz"], out["g2"], out["ry"], out["rz"])

@@ -1,0 +1,348 @@
+"""Command line: argument parsing and printing only."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import time
+
+import numpy as np
+
+from . import __version__
+from .analysis import RPM
+
+EPILOG = "Speeds on the command line are in rpm. Scenario format: docs/scenario-format.md."
+
+
+class CliError(Exception):
+    """A usage problem: printed as one line, exit status 2."""
+
+
+def _speeds(text: str) -> np.ndarray:
+    try:
+        start, stop, count = text.split(":")
+        start, stop, count = float(start), float(stop), int(count)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected START:STOP:COUNT in rpm, e.g. 0:20000:101, got {text!r}") from None
+    if count < 1 or start < 0 or stop < start or not math.isfinite(stop):
+        raise argparse.ArgumentTypeError(f"need 0 <= START <= STOP and COUNT >= 1, got {text!r}")
+    return np.linspace(start, stop, count)
+
+
+def _load(path):
+    from .assembly import assemble
+    from .scenario import load
+
+    scenario = load(path)
+    return scenario, assemble(scenario.rotor)
+
+
+def _emit(args, payload: dict, table: str) -> None:
+    if args.json:
+        print(json.dumps(payload))
+    else:
+        print(table)
+
+
+def cmd_whirl(args) -> None:
+    from .analysis.modal import whirl
+    from .analysis.reduction import reduced
+
+    scenario, system = _load(args.scenario)
+    speed = args.speed / RPM
+    if args.modes:
+        system.require_isotropic("whirl speed analysis")
+        if args.modes > system.half:
+            raise CliError(f"--modes must be 1 .. {system.half} for this model, got {args.modes}")
+        system = reduced(system, speed, args.modes)
+    modes = whirl(system, speed)
+    if args.frame == "rotating":
+        w = modes.whirl_speeds * RPM
+        ld = modes.log_decrements
+        fwd = modes.forward_relative >= 0.5
+        label = "relative to R"
+    else:
+        st = modes.stationary()
+        w, ld, fwd = st.whirl_speeds * RPM, st.log_decrements, st.forward
+        label = "stationary"
+    n = min(args.count, len(w)) if args.count else len(w)
+    rows = [f"{'mode':>4}  {'whirl speed (rpm)':>18}  {'log decrement':>14}  direction ({label})"]
+    for i in range(n):
+        rows.append(f"{i + 1:>4}  {w[i]:>18.2f}  {ld[i]:>14.4e}  {'forward' if fwd[i] else 'backward'}")
+    head = f"{scenario.title}: whirl speeds at {args.speed:g} rpm, {args.frame} frame" + (
+        f", reduced model r = {args.modes}" if args.modes else ""
+    )
+    _emit(
+        args,
+        {
+            "speed_rpm": args.speed,
+            "frame": args.frame,
+            "modes_per_plane": args.modes or None,
+            "whirl_speeds_rpm": [float(x) for x in w[:n]],
+            "log_decrements": [float(x) for x in ld[:n]],
+            "directions": ["forward" if f else "backward" for f in fwd[:n]],
+        },
+        head + "\n" + "\n".join(rows),
+    )
+
+
+def cmd_critical(args) -> None:
+    from .analysis.critical import critical_speeds
+
+    scenario, system = _load(args.scenario)
+    crit = critical_speeds(system) * RPM
+    n = min(args.count, len(crit)) if args.count else len(crit)
+    rows = [f"{i + 1:>4}  {c:>12.2f}" for i, c in enumerate(crit[:n])]
+    _emit(
+        args,
+        {"critical_speeds_rpm": [float(c) for c in crit[:n]]},
+        f"{scenario.title}: undamped major critical speeds (Eq. 41), rpm\n" + "\n".join(rows),
+    )
+
+
+def cmd_campbell(args) -> None:
+    from .analysis.critical import critical_speeds
+    from .analysis.modal import campbell
+
+    scenario, system = _load(args.scenario)
+    data = campbell(system, args.speeds / RPM, n_modes=args.count)
+    stat = data["stationary_rad_s"] * RPM
+    if args.plot:
+        from . import plot
+
+        plot.campbell(data, args.plot, critical_speeds(system) * RPM, title=f"Campbell diagram: {scenario.title}")
+    payload = {
+        "speed_rpm": [float(s) for s in args.speeds],
+        "whirl_speeds_rpm": np.abs(stat).tolist(),
+        "forward": (stat >= 0).tolist(),
+        "rotating_whirl_speeds_rpm": (data["rotating_rad_s"] * RPM).tolist(),
+        "log_decrements": data["log_decrements"].tolist(),
+    }
+    rows = ["speed (rpm) | stationary whirl speeds (rpm), b = backward"]
+    for s, row in zip(args.speeds, stat):
+        rows.append(f"{s:>10.1f} | " + " ".join(f"{abs(w):9.1f}{'b' if w < 0 else ' '}" for w in row))
+    if args.plot:
+        rows.append(f"plot: {args.plot}")
+    _emit(args, payload, "\n".join(rows))
+
+
+def cmd_stability(args) -> None:
+    from .analysis.stability import stability_map
+
+    scenario, system = _load(args.scenario)
+    data = stability_map(system, args.speeds / RPM)
+    regions = [[a * RPM, b * RPM] for a, b in data["regions_rad_s"]]
+    if args.plot:
+        from . import plot
+
+        plot.stability(data, args.plot, title=f"Stability: {scenario.title}")
+    payload = {
+        "speed_rpm": [float(s) for s in args.speeds],
+        "growth_rate_per_s": data["growth_rate_per_s"].tolist(),
+        "min_log_decrement": [float(x) if np.isfinite(x) else None for x in data["min_log_decrement"]],
+        "unstable_regions_rpm": regions,
+    }
+    rows = [f"{'speed (rpm)':>12}  {'max Re λ (1/s)':>15}  {'min log dec':>12}"]
+    for s, g, d in zip(args.speeds, data["growth_rate_per_s"], data["min_log_decrement"]):
+        rows.append(f"{s:>12.1f}  {g:>15.4g}  {d:>12.4g}{'  UNSTABLE' if g > 0 else ''}")
+    rows.append("unstable: " + (", ".join(f"{a:.1f} - {b:.1f} rpm" for a, b in regions) if regions else "none in this range"))
+    _emit(args, payload, "\n".join(rows))
+
+
+def cmd_response(args) -> None:
+    from .analysis.critical import critical_speeds
+    from .analysis.forced import response_sweep
+
+    scenario, system = _load(args.scenario)
+    system.require_isotropic("forced response")
+    nodes = args.nodes or None
+    resp = response_sweep(system, args.speeds / RPM, nodes=nodes, gravity=scenario.gravity)
+    if args.plot:
+        from . import plot
+
+        plot.response(resp, args.plot, critical_rpm=critical_speeds(system) * RPM, title=f"Response: {scenario.title}")
+    payload = {
+        "speed_rpm": [float(s) for s in args.speeds],
+        "nodes": list(resp.nodes),
+        "unbalance_amplitude_m": resp.unbalance.tolist(),
+        "unbalance_phase_rad": resp.unbalance_phase.tolist(),
+        "gravity_2x_amplitude_m": resp.gravity_2x.tolist(),
+        "gravity_static_y_m": resp.gravity_static_y.tolist(),
+        "gravity_static_z_m": resp.gravity_static_z.tolist(),
+        "gravity_rotating_y_amplitude_m": resp.gravity_rotating_y.tolist(),
+        "gravity_rotating_z_amplitude_m": resp.gravity_rotating_z.tolist(),
+    }
+    rows = [f"{'speed (rpm)':>11}  " + "  ".join(f"{'node ' + str(k) + ' 1x / 2x (m)':>24}" for k in resp.nodes)]
+    for i, s in enumerate(args.speeds):
+        rows.append(
+            f"{s:>11.1f}  "
+            + "  ".join(f"{resp.unbalance[i, j]:>11.4e} {resp.gravity_2x[i, j]:>11.4e}" for j in range(len(resp.nodes)))
+        )
+    _emit(args, payload, "\n".join(rows))
+
+
+class _ProgressBar:
+    """A one-line progress bar on stderr, shown for runs longer than a second."""
+
+    def __init__(self, enabled: bool):
+        self.enabled, self.start, self.shown = enabled, time.perf_counter(), False
+
+    def __call__(self, p) -> None:
+        if not self.enabled or time.perf_counter() - self.start < 1.0:
+            return
+        frac = min(1.0, p.t / p.t_end)
+        bar = "#" * int(30 * frac)
+        sys.stderr.write(f"\r[{bar:<30}] {100 * frac:5.1f}%  t = {p.t:.3f} s  {p.speed * RPM:8.0f} rpm")
+        sys.stderr.flush()
+        self.shown = True
+
+    def close(self) -> None:
+        if self.shown:
+            sys.stderr.write("\n")
+
+
+def cmd_simulate(args) -> None:
+    from .scenario import run_settings
+    from .simulate import simulate
+
+    scenario, system = _load(args.scenario)
+    rs = run_settings(scenario)
+    modes = rs.modes if args.modes is None else args.modes
+    bar = _ProgressBar(enabled=not args.quiet and (sys.stderr.isatty() or os.environ.get("ROTORSIM_PROGRESS") == "1"))
+    recorder = None
+    sink = None
+    if args.out:
+        from .mcaplog import RunRecorder, run_metadata
+
+        recorder = RunRecorder(
+            args.out,
+            nodes=tuple(rs.nodes or system.user_nodes),
+            bearing_nodes=tuple(b.node for b in system.bearings),
+            metadata=run_metadata(scenario, rs, modes),
+            scenario_name=os.path.basename(scenario.path),
+            scenario_text=scenario.text,
+        )
+        recorder.__enter__()
+        sink = lambda b: recorder.write_block(  # noqa: E731
+            b.t, b.speed, b.angle, b.acceleration, b.stationary, b.rotating, b.bearing_fy, b.bearing_fz
+        )
+    try:
+        result = simulate(
+            system,
+            rs.kinematics,
+            rs.duration,
+            sample_rate=rs.sample_rate,
+            modes=modes,
+            loads=rs.loads,
+            solver=rs.solver,
+            initial=rs.initial,
+            amplitude_limit=rs.amplitude_limit,
+            nodes=rs.nodes,
+            progress=bar,
+            sink=sink,
+        )
+    except BaseException:
+        bar.close()
+        if recorder is not None:
+            recorder.__exit__(*sys.exc_info())
+        raise
+    bar.close()
+    summary = {
+        "status": result.status,
+        "samples": result.samples,
+        "t_end_s": float(result.t[-1]) if result.samples else 0.0,
+        "peaks": result.peaks(),
+        "message": result.message,
+    }
+    if recorder is not None:
+        recorder.finish(summary)
+        recorder.__exit__(None, None, None)
+        summary["log"] = args.out
+    if args.plot:
+        from . import plot
+        from .analysis.critical import critical_speeds
+
+        crit = critical_speeds(system) * RPM if system.is_isotropic else None
+        plot.runup(result, args.plot, critical_rpm=crit, title=scenario.title)
+        summary["plot"] = args.plot
+    rows = [f"{scenario.title}: {result.status}, {result.samples} samples to t = {summary['t_end_s']:.4g} s"]
+    if result.message:
+        rows.append(result.message)
+    rows.append(f"{'node':>5}  {'peak radius (m)':>16}  {'at t (s)':>9}  {'speed (rpm)':>11}")
+    for p in summary["peaks"]:
+        rows.append(f"{p['node']:>5}  {p['amplitude_m']:>16.6e}  {p['t_s']:>9.4f}  {p['speed_rpm']:>11.1f}")
+    for key in ("log", "plot"):
+        if key in summary:
+            rows.append(f"{key}: {summary[key]}")
+    _emit(args, summary, "\n".join(rows))
+    if result.status == "failed":
+        raise SystemExit(1)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="rotorsim",
+        description="Finite-element simulator of asymmetrical rotor-bearing systems (Jei & Lee): whirl speeds, "
+        "critical speeds, stability, forced response, run-up transients, MCAP logs and an FMI 2.0 FMU.",
+        epilog=EPILOG,
+    )
+    p.add_argument("--version", action="version", version=f"rotorsim {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+
+    def add(name, func, help_, speeds=False, plot=False):
+        s = sub.add_parser(name, help=help_, description=help_, epilog=EPILOG)
+        s.add_argument("scenario", metavar="SCENARIO", help="scenario file (TOML)")
+        if speeds:
+            s.add_argument("--speeds", type=_speeds, required=True, metavar="START:STOP:COUNT", help="spin speeds in rpm")
+        if plot:
+            s.add_argument("--plot", metavar="FILE.png", help="write a PNG figure")
+        s.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+        s.set_defaults(func=func)
+        return s
+
+    s = add("whirl", cmd_whirl, "damped whirl speeds and log decrements at one spin speed (Eqs. 26-29)")
+    s.add_argument("--speed", type=float, required=True, metavar="RPM", help="spin speed (rpm)")
+    s.add_argument("--frame", choices=("rotating", "stationary"), default="rotating", help="reference frame (default rotating)")
+    s.add_argument("--modes", type=int, default=0, metavar="R", help="modal transform with R modes per plane (Sec. 4); 0 = full")
+    s.add_argument("--count", type=int, default=0, metavar="N", help="print only the lowest N modes")
+    s = add("critical", cmd_critical, "undamped major critical speeds (Eq. 41)")
+    s.add_argument("--count", type=int, default=0, metavar="N", help="print only the lowest N")
+    s = add(
+        "campbell", cmd_campbell, "Campbell diagram: tracked stationary-frame whirl speeds vs spin speed", speeds=True, plot=True
+    )
+    s.add_argument("--count", type=int, default=8, metavar="N", help="number of modes tracked (default 8)")
+    add("stability", cmd_stability, "growth rates, log decrements and instability regions vs speed", speeds=True, plot=True)
+    s = add("response", cmd_response, "unbalance (Eq. 36) and gravity (Eq. 39) steady response vs speed", speeds=True, plot=True)
+    s.add_argument("--nodes", type=int, nargs="+", metavar="NODE", help="1-based nodes to report (default all)")
+    s = add("simulate", cmd_simulate, "time-domain run of the scenario's [simulation] table", plot=True)
+    s.add_argument("--out", metavar="RUN.mcap", help="record the run to an MCAP log as it goes")
+    s.add_argument("--modes", type=int, default=None, metavar="R", help="override simulation.modes (0 = full model)")
+    s.add_argument("--quiet", action="store_true", help="no progress bar")
+    return p
+
+
+def main(argv=None) -> int:
+    from .model import ModelError
+    from .scenario import ScenarioError
+
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    try:
+        args.func(args)
+    except (ScenarioError, ModelError, CliError, ValueError, OSError) as exc:
+        print(f"rotorsim: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("rotorsim: interrupted", file=sys.stderr)
+        return 130
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

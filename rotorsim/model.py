@@ -1,0 +1,248 @@
+"""Input dataclasses of the rotor model, in SI units.
+
+A :class:`Rotor` is a chain of :class:`ShaftElement` between stations (nodes),
+carrying :class:`Disk` and :class:`Bearing` components at nodes.  Node numbers
+are 1-based as in the paper: a rotor of ``n`` shaft elements has nodes ``1 .. n+1``;
+element ``i`` joins nodes ``i`` and ``i+1``.  An element may be subdivided into
+equal finite elements (``subdivisions``) without changing the node numbers the
+user refers to: the extra finite-element nodes are internal.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+
+class ModelError(ValueError):
+    """An invalid rotor model; the message names the offending item and what is allowed."""
+
+
+@dataclass(frozen=True)
+class Material:
+    """Isotropic elastic material.
+
+    Parameters
+    ----------
+    name : str
+        Label used in error messages and scenario files.
+    young_modulus : float
+        Young's modulus E (Pa).
+    density : float
+        Mass density ρ (kg/m³).
+    poisson_ratio : float
+        Poisson's ratio ν (-); sets G = E / (2 (1 + ν)) unless ``shear_modulus`` is given.
+    shear_modulus : float or None
+        Shear modulus G (Pa).
+    """
+
+    name: str
+    young_modulus: float
+    density: float
+    poisson_ratio: float = 0.3
+    shear_modulus: float | None = None
+
+    @property
+    def G(self) -> float:
+        """Shear modulus G (Pa)."""
+        if self.shear_modulus is not None:
+            return self.shear_modulus
+        return self.young_modulus / (2.0 * (1.0 + self.poisson_ratio))
+
+
+def round_shear_factor(poisson_ratio: float) -> float:
+    """Cowper's shear factor of a solid circular section, 6(1+ν)/(7+6ν) (7.8/8.8 at ν = 0.3)."""
+    return 6.0 * (1.0 + poisson_ratio) / (7.0 + 6.0 * poisson_ratio)
+
+
+def rectangular_shear_factor(poisson_ratio: float) -> float:
+    """Cowper's shear factor of a solid rectangle, 10(1+ν)/(12+11ν) (13.0/15.3 at ν = 0.3)."""
+    return 10.0 * (1.0 + poisson_ratio) / (12.0 + 11.0 * poisson_ratio)
+
+
+@dataclass(frozen=True)
+class ShaftElement:
+    """A uniform Timoshenko shaft element (Sec. 2.2, App. B).
+
+    Parameters
+    ----------
+    length : float
+        Element length ℓ (m).
+    area : float
+        Cross-section area A (m²).
+    Iy, Iz : float
+        Principal second moments of area about the principal y and z axes (m⁴);
+        ``Iz`` governs bending in the XY plane (EIz, φz), ``Iy`` in the XZ plane.
+    material : Material
+    shear_factor : float
+        Shear form factor k' (-) (Cowper: 7.8/8.8 round, 13.0/15.3 rectangular).
+    principal_angle : float
+        Angle θ of the principal axes relative to the rotating axes b, c (rad),
+        Eqs. (B-2, B-3): the principal coordinates are q_p = Q q with Q of Eq. (B-3).
+    internal_viscous : float
+        Internal viscous damping coefficient η_v (s), Eqs. (15, 16, 19).
+    loss_factor : float
+        Hysteretic loss factor η_h (-), Eqs. (14, 19).
+    eccentricity : tuple of 4 floats
+        Distributed mass-centre eccentricity (Y_m(0), Z_m(0), Y_m(ℓ), Z_m(ℓ)) in the
+        rotating frame (m), linear along the element, Eq. (21).
+    subdivisions : int
+        Number of equal finite elements this element is meshed into.
+    """
+
+    length: float
+    area: float
+    Iy: float
+    Iz: float
+    material: Material
+    shear_factor: float
+    principal_angle: float = 0.0
+    internal_viscous: float = 0.0
+    loss_factor: float = 0.0
+    eccentricity: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    subdivisions: int = 1
+
+    @classmethod
+    def round(cls, length: float, radius: float, material: Material, **kwargs) -> ShaftElement:
+        """Solid circular element of the given radius (m); shear factor from Cowper unless given."""
+        kwargs.setdefault("shear_factor", round_shear_factor(material.poisson_ratio))
+        inertia = math.pi * radius**4 / 4.0
+        return cls(length=length, area=math.pi * radius**2, Iy=inertia, Iz=inertia, material=material, **kwargs)
+
+    def split(self) -> list[ShaftElement]:
+        """The ``subdivisions`` equal finite elements of this element, eccentricity interpolated."""
+        n = self.subdivisions
+        if n == 1:
+            return [self]
+        y0, z0, y1, z1 = self.eccentricity
+        parts = []
+        for i in range(n):
+            a, b = i / n, (i + 1) / n
+            ecc = (y0 + (y1 - y0) * a, z0 + (z1 - z0) * a, y0 + (y1 - y0) * b, z0 + (z1 - z0) * b)
+            parts.append(
+                ShaftElement(
+                    length=self.length / n,
+                    area=self.area,
+                    Iy=self.Iy,
+                    Iz=self.Iz,
+                    material=self.material,
+                    shear_factor=self.shear_factor,
+                    principal_angle=self.principal_angle,
+                    internal_viscous=self.internal_viscous,
+                    loss_factor=self.loss_factor,
+                    eccentricity=ecc,
+                )
+            )
+        return parts
+
+
+@dataclass(frozen=True)
+class Disk:
+    """A rigid disk at a node (Sec. 2.1, App. A).
+
+    Parameters
+    ----------
+    node : int
+        1-based node number.
+    mass : float
+        Mass m^d (kg).
+    Ix, Iy, Iz : float
+        Mass moments of inertia ρIx (polar), ρIy, ρIz (kg m²), Eq. (1).
+    Iyz : float
+        Product of inertia ρIyz (kg m²), entering Eq. (1) as −ρIyz ω_y ω_z.
+    eccentricity : tuple of 2 floats
+        Mass-centre location (Y_m, Z_m) in the rotating frame (m), Eq. (3).
+    """
+
+    node: int
+    mass: float
+    Ix: float = 0.0
+    Iy: float = 0.0
+    Iz: float = 0.0
+    Iyz: float = 0.0
+    eccentricity: tuple[float, float] = (0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class Bearing:
+    """A linear bearing at a node, coefficients in the stationary frame.
+
+    The force on the shaft is ``f = −K_s q − C_s q̇`` with ``q = (y, z)`` at the node,
+    ``K_s = [[kyy, kyz], [kzy, kzz]]`` and ``C_s`` alike.  An isotropic bearing
+    (kyy = kzz, kzy = −kyz, the same for c) gives the constant rotating-frame
+    coefficients of Eq. (24); any other makes them periodic in the spin angle.
+
+    Parameters
+    ----------
+    node : int
+        1-based node number.
+    kyy, kyz, kzy, kzz : float
+        Stiffness coefficients (N/m).
+    cyy, cyz, czy, czz : float
+        Damping coefficients (N s/m).
+    """
+
+    node: int
+    kyy: float
+    kzz: float
+    kyz: float = 0.0
+    kzy: float = 0.0
+    cyy: float = 0.0
+    czz: float = 0.0
+    cyz: float = 0.0
+    czy: float = 0.0
+
+    @classmethod
+    def isotropic(cls, node: int, k: float, c: float = 0.0, k_yz: float = 0.0, c_yz: float = 0.0) -> Bearing:
+        """Isotropic bearing of Eq. (24): k = kyy = kzz, k_yz = −k_zy, c and c_yz alike."""
+        return cls(node=node, kyy=k, kzz=k, kyz=k_yz, kzy=-k_yz, cyy=c, czz=c, cyz=c_yz, czy=-c_yz)
+
+    @property
+    def is_isotropic(self) -> bool:
+        return self.kyy == self.kzz and self.kzy == -self.kyz and self.cyy == self.czz and self.czy == -self.cyz
+
+
+@dataclass(frozen=True)
+class ModelOptions:
+    """Switches of the finite-element model.
+
+    Parameters
+    ----------
+    rotary_inertia : bool
+        Include the rotary inertia of the shaft sections (ρIy, ρIz terms of Eq. 11).
+    shear : bool
+        Include transverse shear (Timoshenko, φ ≠ 0); off gives Rayleigh/Euler beams.
+    hysteresis : {"paper", "complex"}
+        "paper": Eq. (19) as printed (a circulatory stiffness that only dissipates for
+        motion whirling backward relative to the shaft; see PAPER-NOTES).  "complex":
+        for the frequency-domain analyses, K(1 + jη_h) per plane with the sign of the
+        relative whirl frequency, which dissipates for either sense.
+    gravity_load : {"lumped", "consistent"}
+        Shaft weight lumped half to each node (Eq. 22, as in the paper) or the
+        consistent load vector of the shape functions.
+    """
+
+    rotary_inertia: bool = True
+    shear: bool = True
+    hysteresis: str = "paper"
+    gravity_load: str = "lumped"
+
+
+@dataclass(frozen=True)
+class Rotor:
+    """A rotor-bearing system: shaft elements in axial order, disks and bearings at nodes."""
+
+    elements: tuple[ShaftElement, ...]
+    disks: tuple[Disk, ...] = ()
+    bearings: tuple[Bearing, ...] = ()
+    options: ModelOptions = field(default_factory=ModelOptions)
+
+    @property
+    def n_nodes(self) -> int:
+        """Number of user nodes (element ends): len(elements) + 1."""
+        return len(self.elements) + 1
+
+    @property
+    def is_axisymmetric(self) -> bool:
+        """True if every element is round (Iy = Iz) and every disk has ρIy = ρIz, ρIyz = 0."""
+        return all(e.Iy == e.Iz for e in self.elements) and all(d.Iy == d.Iz and d.Iyz == 0 for d in self.disks)

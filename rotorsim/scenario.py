@@ -1,0 +1,537 @@
+"""Scenario files (TOML) -> model and run settings, with the error messages.
+
+Every problem is reported as one :class:`ScenarioError` naming the file, the key
+(a path such as ``elements[3].length``) and what is allowed.  The schema is
+documented in ``docs/scenario-format.md``; :data:`SCHEMA` below is the one source
+of the keys, their units and their limits.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from .model import Bearing, Disk, Material, ModelError, ModelOptions, Rotor, ShaftElement, round_shear_factor
+
+
+class ScenarioError(ValueError):
+    """A scenario that cannot be used: ``file: key: problem``."""
+
+    def __init__(self, file: str, key: str, problem: str):
+        self.file, self.key, self.problem = file, key, problem
+        super().__init__(f"{file}: {key}: {problem}" if key else f"{file}: {problem}")
+
+
+# Key specs: name -> (kind, limit, default, unit/description).  kinds: "float", "int",
+# "bool", "str", "vec2", "vec4", "table"; limits: ">0", ">=0", "any", a tuple of choices, or None.
+_REQ = object()
+
+SCHEMA: dict[str, dict[str, tuple]] = {
+    "model": {
+        "rotary_inertia": ("bool", None, True, "rotary inertia of the shaft sections"),
+        "shear": ("bool", None, True, "transverse shear (Timoshenko)"),
+        "hysteresis": ("str", ("paper", "complex"), "paper", "hysteretic damping model"),
+        "gravity_load": ("str", ("lumped", "consistent"), "lumped", "shaft weight as in Eq. 22 or consistent"),
+    },
+    "material": {
+        "young_modulus": ("float", ">0", _REQ, "Pa"),
+        "density": ("float", ">0", _REQ, "kg/m3"),
+        "poisson_ratio": ("float", (-1.0, 0.5), 0.3, "-"),
+        "shear_modulus": ("float", ">0", None, "Pa (default E/(2(1+nu)))"),
+    },
+    "element": {
+        "length": ("float", ">0", _REQ, "m"),
+        "material": ("str", None, _REQ, "name of a [materials.NAME] table"),
+        "radius": ("float", ">0", None, "m, solid round section (or give area, Iy, Iz)"),
+        "inner_radius": ("float", ">=0", 0.0, "m, bore of a round section"),
+        "area": ("float", ">0", None, "m2"),
+        "Iy": ("float", ">0", None, "m4, second moment about the principal y axis"),
+        "Iz": ("float", ">0", None, "m4, second moment about the principal z axis"),
+        "shear_factor": ("float", ">0", None, "- (default Cowper round 6(1+nu)/(7+6nu))"),
+        "principal_angle": ("float", "any", 0.0, "rad, Eq. B-3"),
+        "principal_angle_deg": ("float", "any", None, "deg, alternative to principal_angle"),
+        "internal_viscous": ("float", ">=0", 0.0, "s, eta_v of Eq. 19"),
+        "loss_factor": ("float", ">=0", 0.0, "-, eta_h of Eq. 14"),
+        "eccentricity": ("vec4", "any", (0.0, 0.0, 0.0, 0.0), "m, [Ym(0), Zm(0), Ym(l), Zm(l)] in R"),
+        "subdivisions": ("int", ">0", 1, "equal finite elements in this element"),
+        "count": ("int", ">0", 1, "repeat this element this many times in a row"),
+    },
+    "disk": {
+        "node": ("int", ">0", _REQ, "1-based node"),
+        "mass": ("float", ">0", _REQ, "kg"),
+        "Ix": ("float", ">=0", 0.0, "kg m2, polar"),
+        "Iy": ("float", ">=0", 0.0, "kg m2"),
+        "Iz": ("float", ">=0", 0.0, "kg m2"),
+        "Iyz": ("float", "any", 0.0, "kg m2, product of inertia"),
+        "eccentricity": ("vec2", "any", (0.0, 0.0), "m, [Ym, Zm] in R"),
+    },
+    "bearing": {
+        "node": ("int", ">0", _REQ, "1-based node"),
+        "k": ("float", ">=0", None, "N/m, isotropic stiffness (Eq. 24)"),
+        "c": ("float", ">=0", None, "N s/m, isotropic damping"),
+        "k_yz": ("float", "any", None, "N/m, cross-coupled stiffness (k_zy = -k_yz)"),
+        "c_yz": ("float", "any", None, "N s/m, cross-coupled damping"),
+        "kyy": ("float", ">=0", None, "N/m, stationary frame"),
+        "kzz": ("float", ">=0", None, "N/m"),
+        "kyz": ("float", "any", None, "N/m"),
+        "kzy": ("float", "any", None, "N/m"),
+        "cyy": ("float", ">=0", None, "N s/m"),
+        "czz": ("float", ">=0", None, "N s/m"),
+        "cyz": ("float", "any", None, "N s/m"),
+        "czy": ("float", "any", None, "N s/m"),
+    },
+    "loads": {
+        "gravity": ("vec2", "any", (-9.80665, 0.0), "m/s2, stationary (g_y, g_z); [0, 0] for none"),
+        "unbalance_scale": ("float", "any", 1.0, "factor on every eccentricity"),
+    },
+}
+
+_TOP = ("title", "description", "model", "materials", "elements", "disks", "bearings", "loads", "simulation", "fmu")
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A loaded scenario: the rotor, its loads and the raw tables the runners read."""
+
+    path: str
+    text: str
+    title: str
+    rotor: Rotor
+    gravity: tuple[float, float]
+    unbalance_scale: float
+    simulation: dict = field(default_factory=dict)
+    fmu: dict = field(default_factory=dict)
+
+    @property
+    def sha256(self) -> str:
+        return hashlib.sha256(self.text.encode()).hexdigest()
+
+
+class _Reader:
+    def __init__(self, file: str):
+        self.file = file
+
+    def error(self, key: str, problem: str) -> ScenarioError:
+        return ScenarioError(self.file, key, problem)
+
+    def table(self, data: Any, key: str) -> dict:
+        if not isinstance(data, dict):
+            raise self.error(key, f"must be a table, got {type(data).__name__}")
+        return data
+
+    def value(self, kind: str, limit, raw: Any, key: str, unit: str):
+        def bad(what):
+            return self.error(key, f"{what} ({unit})")
+
+        if kind == "bool":
+            if not isinstance(raw, bool):
+                raise bad(f"must be true or false, got {raw!r}")
+            return raw
+        if kind == "str":
+            if not isinstance(raw, str):
+                raise bad(f"must be a string, got {raw!r}")
+            if isinstance(limit, tuple) and raw not in limit:
+                raise self.error(key, f"must be one of {', '.join(map(repr, limit))}, got {raw!r}")
+            return raw
+        if kind == "int":
+            if isinstance(raw, bool) or not isinstance(raw, int):
+                raise bad(f"must be an integer, got {raw!r}")
+            if limit == ">0" and raw <= 0:
+                raise bad(f"must be a positive integer, got {raw}")
+            if limit == ">=0" and raw < 0:
+                raise bad(f"must be >= 0, got {raw}")
+            return raw
+        if kind == "table":
+            return raw
+        if kind in ("vec2", "vec4"):
+            n = 2 if kind == "vec2" else 4
+            if not isinstance(raw, list) or len(raw) != n:
+                raise bad(f"must be a list of {n} numbers, got {raw!r}")
+            return tuple(self.value("float", "any", v, f"{key}[{i}]", unit) for i, v in enumerate(raw))
+        # float
+        if isinstance(raw, bool) or not isinstance(raw, (int, float)):
+            raise bad(f"must be a number, got {raw!r}")
+        x = float(raw)
+        if not math.isfinite(x):
+            raise bad(f"must be finite, got {raw!r}")
+        if limit == ">0" and not x > 0:
+            raise bad(f"must be > 0, got {raw!r}")
+        if limit == ">=0" and not x >= 0:
+            raise bad(f"must be >= 0, got {raw!r}")
+        if isinstance(limit, tuple) and not limit[0] < x < limit[1]:
+            raise bad(f"must be between {limit[0]} and {limit[1]}, got {raw!r}")
+        return x
+
+    def fields(self, data: Any, spec: str, key: str) -> dict:
+        data = self.table(data, key)
+        schema = SCHEMA[spec]
+        unknown = [k for k in data if k not in schema]
+        if unknown:
+            raise self.error(f"{key}.{unknown[0]}", f"unknown key; allowed keys: {', '.join(schema)}")
+        out = {}
+        for name, (kind, limit, default, unit) in schema.items():
+            if name in data:
+                out[name] = self.value(kind, limit, data[name], f"{key}.{name}", unit)
+            elif default is _REQ:
+                raise self.error(f"{key}.{name}", f"missing; required ({unit})")
+            else:
+                out[name] = default
+        return out
+
+
+def load(path: str | Path) -> Scenario:
+    """Read and validate a scenario file; raises :class:`ScenarioError` on any problem."""
+    path = Path(path)
+    file = str(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ScenarioError(file, "", f"cannot read the file: {exc.strerror or exc}") from None
+    except UnicodeDecodeError:
+        raise ScenarioError(file, "", "is not UTF-8 text") from None
+    return loads(text, file)
+
+
+def loads(text: str, file: str = "<scenario>") -> Scenario:
+    """Validate scenario ``text``; ``file`` is the name used in error messages."""
+    rd = _Reader(file)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(file, "", f"is not valid TOML: {exc}") from None
+    unknown = [k for k in data if k not in _TOP]
+    if unknown:
+        raise rd.error(unknown[0], f"unknown top-level key; allowed: {', '.join(_TOP)}")
+
+    opts = rd.fields(data.get("model", {}), "model", "model")
+    options = ModelOptions(**opts)
+
+    materials: dict[str, Material] = {}
+    for name, table in rd.table(data.get("materials", {}), "materials").items():
+        f = rd.fields(table, "material", f"materials.{name}")
+        if f["shear_modulus"] is None:
+            f.pop("shear_modulus")
+        materials[name] = Material(name=name, **f)
+    if not materials:
+        raise rd.error("materials", "missing; define at least one [materials.NAME] table")
+
+    raw_elements = data.get("elements")
+    if not isinstance(raw_elements, list) or not raw_elements:
+        raise rd.error("elements", "missing or empty; give the shaft as [[elements]] tables in axial order")
+    elements = []
+    for i, table in enumerate(raw_elements, start=1):
+        key = f"elements[{i}]"
+        f = rd.fields(table, "element", key)
+        if f["material"] not in materials:
+            raise rd.error(f"{key}.material", f"unknown material {f['material']!r}; defined: {', '.join(materials)}")
+        mat = materials[f["material"]]
+        if f["radius"] is not None:
+            if any(f[k] is not None for k in ("area", "Iy", "Iz")):
+                raise rd.error(key, "give either radius (round section) or area, Iy and Iz, not both")
+            ro, ri = f["radius"], f["inner_radius"]
+            if ri >= ro:
+                raise rd.error(f"{key}.inner_radius", f"must be smaller than radius {ro} m, got {ri} m")
+            area = math.pi * (ro**2 - ri**2)
+            Iy = Iz = math.pi * (ro**4 - ri**4) / 4.0
+            shear_factor = f["shear_factor"] or round_shear_factor(mat.poisson_ratio)
+        else:
+            missing = [k for k in ("area", "Iy", "Iz") if f[k] is None]
+            if missing:
+                raise rd.error(f"{key}.{missing[0]}", "missing; give radius, or all of area, Iy and Iz")
+            area, Iy, Iz = f["area"], f["Iy"], f["Iz"]
+            if f["shear_factor"] is None and not options.shear:
+                f["shear_factor"] = 1.0  # unused: shear is off
+            if f["shear_factor"] is None:
+                raise rd.error(f"{key}.shear_factor", "missing; required with area/Iy/Iz (Cowper: 13.0/15.3 rectangle)")
+            shear_factor = f["shear_factor"]
+        angle = f["principal_angle"]
+        if f["principal_angle_deg"] is not None:
+            if angle != 0.0:
+                raise rd.error(key, "give principal_angle (rad) or principal_angle_deg, not both")
+            angle = math.radians(f["principal_angle_deg"])
+        element = ShaftElement(
+            length=f["length"],
+            area=area,
+            Iy=Iy,
+            Iz=Iz,
+            material=mat,
+            shear_factor=shear_factor,
+            principal_angle=angle,
+            internal_viscous=f["internal_viscous"],
+            loss_factor=f["loss_factor"],
+            eccentricity=f["eccentricity"],
+            subdivisions=f["subdivisions"],
+        )
+        elements.extend([element] * f["count"])
+    n_nodes = len(elements) + 1
+    if sum(e.subdivisions for e in elements) > 5000:
+        raise rd.error("elements", "more than 5000 finite elements in all; use fewer subdivisions")
+
+    loads_ = rd.fields(data.get("loads", {}), "loads", "loads")
+    scale = loads_["unbalance_scale"]
+
+    disks = []
+    raw = data.get("disks", [])
+    if not isinstance(raw, list):
+        raise rd.error("disks", "must be an array of [[disks]] tables")
+    for i, table in enumerate(raw, start=1):
+        key = f"disks[{i}]"
+        f = rd.fields(table, "disk", key)
+        _check_node(rd, f"{key}.node", f["node"], n_nodes)
+        ecc = (scale * f["eccentricity"][0], scale * f["eccentricity"][1])
+        disks.append(Disk(f["node"], f["mass"], f["Ix"], f["Iy"], f["Iz"], f["Iyz"], ecc))
+
+    bearings = []
+    raw = data.get("bearings", [])
+    if not isinstance(raw, list):
+        raise rd.error("bearings", "must be an array of [[bearings]] tables")
+    for i, table in enumerate(raw, start=1):
+        key = f"bearings[{i}]"
+        f = rd.fields(table, "bearing", key)
+        _check_node(rd, f"{key}.node", f["node"], n_nodes)
+        iso = [k for k in ("k", "c", "k_yz", "c_yz") if f[k] is not None]
+        full = [k for k in ("kyy", "kzz", "kyz", "kzy", "cyy", "czz", "cyz", "czy") if f[k] is not None]
+        if iso and full:
+            raise rd.error(f"{key}.{full[0]}", "mixes the isotropic form (k, c, k_yz, c_yz) with the general one")
+        if full:
+            if f["kyy"] is None or f["kzz"] is None:
+                raise rd.error(f"{key}.kyy", "the general form needs at least kyy and kzz (N/m)")
+            g = {k: (f[k] or 0.0) for k in ("kyy", "kzz", "kyz", "kzy", "cyy", "czz", "cyz", "czy")}
+            bearings.append(Bearing(node=f["node"], **g))
+        else:
+            if f["k"] is None:
+                raise rd.error(f"{key}.k", "missing; give k (N/m) or the general kyy, kzz, ...")
+            bearings.append(Bearing.isotropic(f["node"], f["k"], f["c"] or 0.0, f["k_yz"] or 0.0, f["c_yz"] or 0.0))
+    nodes = [b.node for b in bearings]
+    dup = sorted({n for n in nodes if nodes.count(n) > 1})
+    if dup:
+        raise rd.error("bearings", f"two bearings at node {dup[0]}; combine them into one")
+
+    for name in ("simulation", "fmu"):
+        if name in data:
+            rd.table(data[name], name)
+    rotor = Rotor(tuple(elements), tuple(disks), tuple(bearings), options)
+    _check_mass(rd, rotor)
+    title = data.get("title", Path(file).stem)
+    if not isinstance(title, str):
+        raise rd.error("title", f"must be a string, got {title!r}")
+    return Scenario(
+        path=file,
+        text=text,
+        title=title,
+        rotor=rotor,
+        gravity=loads_["gravity"],
+        unbalance_scale=scale,
+        simulation=data.get("simulation", {}),
+        fmu=data.get("fmu", {}),
+    )
+
+
+def _check_node(rd: _Reader, key: str, node: int, n_nodes: int) -> None:
+    if not 1 <= node <= n_nodes:
+        raise rd.error(key, f"node {node} does not exist; this shaft has nodes 1 .. {n_nodes}")
+
+
+def _check_mass(rd: _Reader, rotor: Rotor) -> None:
+    """A singular mass matrix: rotary inertia off with Euler beams leaves rotations massless."""
+    import numpy as np
+
+    from .assembly import assemble
+
+    try:
+        system = assemble(rotor)
+    except ModelError as exc:
+        raise rd.error("", str(exc)) from None
+    cond = np.linalg.cond(system.M)
+    if not np.isfinite(cond) or cond > 1e14:
+        raise rd.error(
+            "model.rotary_inertia",
+            f"the mass matrix is singular (condition number {cond:.3g}); massless rotations need "
+            "rotary_inertia = true or disks with Iy, Iz > 0 at every node",
+        )
+
+
+# -- [simulation] table ---------------------------------------------------------------------
+
+SIMULATION_SCHEMA: dict[str, tuple] = {
+    "duration": ("float", ">0", _REQ, "s, simulated time"),
+    "sample_rate": ("float", ">0", 1000.0, "Hz, output samples"),
+    "profile": ("str", ("constant", "ramp", "table", "torque"), _REQ, "spin-speed profile"),
+    "speed_rpm": ("float", ">=0", None, "rpm, constant profile"),
+    "start_rpm": ("float", ">=0", None, "rpm, ramp start"),
+    "stop_rpm": ("float", ">=0", None, "rpm, ramp end"),
+    "acceleration_rpm_per_s": ("float", ">0", None, "rpm/s, ramp rate (default: reach stop_rpm at duration)"),
+    "table": ("table", None, None, "[[t_s, rpm], ...] piecewise-linear profile"),
+    "drive_torque": ("float", "any", None, "N m, torque profile"),
+    "load_torque": ("float", ">=0", 0.0, "N m, constant load torque"),
+    "load_viscous": ("float", ">=0", 0.0, "N m s/rad"),
+    "load_quadratic": ("float", ">=0", 0.0, "N m s2/rad2"),
+    "initial_rpm": ("float", ">=0", 0.0, "rpm, torque profile start"),
+    "modes": ("int", ">=0", 0, "modes per plane of the reduced model, 0 = full model"),
+    "method": ("str", ("DOP853", "RK45", "RK23", "Radau", "BDF", "LSODA"), "DOP853", "solve_ivp method"),
+    "rtol": ("float", (0.0, 1.0), 1e-7, "relative tolerance"),
+    "atol": ("float", ">0", None, "absolute tolerance (default scaled from the static response)"),
+    "initial": ("str", ("steady", "sag", "rest"), "steady", "initial state"),
+    "amplitude_limit": ("float", ">0", 0.01, "m, stop as unstable beyond this radius"),
+    "outputs": ("table", None, None, "list of 1-based nodes to record (default all)"),
+    "gravity": ("bool", None, True, "apply [loads].gravity"),
+    "unbalance": ("bool", None, True, "apply the eccentricities"),
+    "forces": ("table", None, None, "[[simulation.forces]] node, fy, fz (N, stationary)"),
+    "segment": ("float", ">0", 0.1, "s between progress reports, log flushes and limit checks"),
+}
+
+FORCE_SCHEMA = {
+    "node": ("int", ">0", _REQ, "1-based node"),
+    "fy": ("float", "any", 0.0, "N, stationary y"),
+    "fz": ("float", "any", 0.0, "N, stationary z"),
+}
+
+SCHEMA["simulation"] = SIMULATION_SCHEMA
+SCHEMA["force"] = FORCE_SCHEMA
+
+
+@dataclass(frozen=True)
+class RunSettings:
+    """What ``rotorsim simulate`` runs: arguments of :func:`rotorsim.simulate.simulate`."""
+
+    kinematics: Any
+    duration: float
+    sample_rate: float
+    modes: int
+    loads: Any
+    solver: Any
+    initial: str
+    amplitude_limit: float
+    nodes: tuple[int, ...] | None
+
+    def describe(self) -> dict:
+        """Plain values for logs and JSON."""
+        return {
+            "duration_s": self.duration,
+            "sample_rate_hz": self.sample_rate,
+            "modes": self.modes,
+            "method": self.solver.method,
+            "rtol": self.solver.rtol,
+            "atol": self.solver.atol,
+            "initial": self.initial,
+            "amplitude_limit_m": self.amplitude_limit,
+            "profile": type(self.kinematics).__name__,
+        }
+
+
+def run_settings(scenario: Scenario) -> RunSettings:
+    """Validate the scenario's [simulation] table into :class:`RunSettings`."""
+    from .profiles import SpeedTable, TorqueDrive
+    from .simulate import Force, Loads, SolverSettings
+
+    rd = _Reader(scenario.path)
+    if not scenario.simulation:
+        raise rd.error("simulation", "missing; this command needs a [simulation] table (see docs/scenario-format.md)")
+    sim = dict(scenario.simulation)
+    raw_table, raw_outputs, raw_forces = sim.pop("table", None), sim.pop("outputs", None), sim.pop("forces", None)
+    f = rd.fields(sim, "simulation", "simulation")
+    rpm = math.pi / 30.0
+    n_nodes = scenario.rotor.n_nodes
+    profile = f["profile"]
+
+    def need(key):
+        if f[key] is None:
+            raise rd.error(f"simulation.{key}", f"missing; required by profile = {profile!r}")
+        return f[key]
+
+    if profile == "constant":
+        kin = SpeedTable.constant(need("speed_rpm") * rpm)
+    elif profile == "ramp":
+        start, stop = need("start_rpm"), need("stop_rpm")
+        acc = f["acceleration_rpm_per_s"] or abs(stop - start) / f["duration"]
+        kin = SpeedTable.ramp(start * rpm, stop * rpm, max(acc, 1e-300) * rpm)
+    elif profile == "table":
+        if raw_table is None:
+            raise rd.error("simulation.table", "missing; required by profile = 'table' as [[t_s, rpm], ...]")
+        if not isinstance(raw_table, list) or not raw_table:
+            raise rd.error("simulation.table", "must be a non-empty list of [t_s, rpm] pairs")
+        pts = [rd.value("vec2", "any", p, f"simulation.table[{i + 1}]", "s, rpm") for i, p in enumerate(raw_table)]
+        times = [p[0] for p in pts]
+        if any(b <= a for a, b in zip(times, times[1:])):
+            raise rd.error("simulation.table", f"times must increase strictly, got {times}")
+        if any(p[1] < 0 for p in pts):
+            raise rd.error("simulation.table", "speeds must be >= 0 rpm")
+        kin = SpeedTable(tuple(times), tuple(p[1] * rpm for p in pts))
+    else:
+        kin = TorqueDrive(
+            drive_torque=need("drive_torque"),
+            load_torque=f["load_torque"],
+            load_viscous=f["load_viscous"],
+            load_quadratic=f["load_quadratic"],
+            initial_speed=f["initial_rpm"] * rpm,
+        )
+    for key in ("speed_rpm", "start_rpm", "stop_rpm", "acceleration_rpm_per_s", "drive_torque"):
+        if f[key] is not None and key not in _PROFILE_KEYS[profile]:
+            raise rd.error(f"simulation.{key}", f"does not apply to profile = {profile!r}")
+
+    half = 2 * (sum(e.subdivisions for e in scenario.rotor.elements) + 1)
+    if f["modes"] > half:
+        raise rd.error("simulation.modes", f"must be 0 (full model) .. {half} for this mesh, got {f['modes']}")
+
+    nodes = None
+    if raw_outputs is not None:
+        if not isinstance(raw_outputs, list) or not raw_outputs:
+            raise rd.error("simulation.outputs", "must be a non-empty list of 1-based node numbers")
+        nodes = []
+        for i, k in enumerate(raw_outputs, start=1):
+            key = f"simulation.outputs[{i}]"
+            rd.value("int", ">0", k, key, "node")
+            _check_node(rd, key, k, n_nodes)
+            nodes.append(k)
+        nodes = tuple(nodes)
+
+    forces = []
+    if raw_forces is not None:
+        if not isinstance(raw_forces, list):
+            raise rd.error("simulation.forces", "must be an array of [[simulation.forces]] tables")
+        for i, table in enumerate(raw_forces, start=1):
+            g = rd.fields(table, "force", f"simulation.forces[{i}]")
+            _check_node(rd, f"simulation.forces[{i}].node", g["node"], n_nodes)
+            forces.append(Force(g["node"], g["fy"], g["fz"]))
+    gravity = scenario.gravity if f["gravity"] else (0.0, 0.0)
+    loads = Loads(gravity=gravity, unbalance=f["unbalance"], forces=tuple(forces))
+    solver = SolverSettings(method=f["method"], rtol=f["rtol"], atol=f["atol"], segment=f["segment"])
+    if not scenario.rotor.bearings or not all(b.is_isotropic for b in scenario.rotor.bearings):
+        if f["modes"] and scenario.rotor.bearings:
+            raise rd.error("simulation.modes", "the reduced model needs isotropic bearings; use modes = 0")
+    return RunSettings(kin, f["duration"], f["sample_rate"], f["modes"], loads, solver, f["initial"], f["amplitude_limit"], nodes)
+
+
+_PROFILE_KEYS = {
+    "constant": ("speed_rpm",),
+    "ramp": ("start_rpm", "stop_rpm", "acceleration_rpm_per_s"),
+    "table": (),
+    "torque": ("drive_torque",),
+}
+
+
+def schema_markdown() -> str:
+    """The key tables of docs/scenario-format.md, generated from :data:`SCHEMA`."""
+    sections = [
+        ("model", "[model]"),
+        ("material", "[materials.NAME]"),
+        ("element", "[[elements]]"),
+        ("disk", "[[disks]]"),
+        ("bearing", "[[bearings]]"),
+        ("loads", "[loads]"),
+        ("simulation", "[simulation]"),
+        ("force", "[[simulation.forces]]"),
+    ]
+    out = []
+    for key, title in sections:
+        out.append(f"### `{title}`\n\n| key | type | allowed | default | unit / meaning |\n|---|---|---|---|---|")
+        for name, (kind, limit, default, unit) in SCHEMA[key].items():
+            d = "required" if default is _REQ else ("—" if default is None else repr(default).replace("|", "/"))
+            lim = "" if limit is None else (", ".join(map(str, limit)) if isinstance(limit, tuple) else limit)
+            out.append(f"| `{name}` | {kind} | {lim} | {d} | {unit} |")
+        out.append("")
+    return "\n".join(out)

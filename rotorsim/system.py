@@ -1,0 +1,151 @@
+"""The assembled system of Eq. (25) and its speed-dependent matrices."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .model import Bearing, Rotor
+
+
+@dataclass(frozen=True, eq=False)
+class System:
+    """M q̈ + (C + ΩG) q̇ + (K + ΩD − Ω²N + Ω̇H) q = Q, in rotating coordinates (Eq. 25).
+
+    Attributes
+    ----------
+    M, C, G, K, D, N : ndarray (n, n)
+        Mass, damping (bearings and internal viscous), Coriolis/gyroscopic (skew),
+        stiffness (shaft, hysteretic as printed, bearings), bearing rotation
+        damping D (Eq. 24) and centripetal matrix N.  Units SI (kg, N s/m, N/m …).
+    H : ndarray (n, n)
+        Angular-acceleration matrix of the Ω̇ H q term (not in the paper; see
+        :mod:`rotorsim.elements.section`).
+    K_loss : ndarray (n, n)
+        Loss stiffness of the "complex" hysteresis model (zero otherwise).
+    U, V : ndarray (n,)
+        Unbalance load Q_m = Ω² U + Ω̇ V (Eqs. 3, 20) (kg m).
+    L_Y, L_Z : ndarray (n,)
+        Loads of a unit acceleration along the rotating Y and Z axes (kg); gravity
+        (Eqs. 4, 22, 37) is  g_Y(θ) L_Y + g_Z(θ) L_Z.
+    n_fe_nodes : int
+        Finite-element nodes; n = 4 n_fe_nodes.
+    station_fe_node : tuple of int
+        0-based finite-element node of each user node (1-based user node k is
+        ``station_fe_node[k - 1]``).
+    node_x : ndarray
+        Axial position of each finite-element node (m).
+    bearings, bearing_dofs, bearing_deviatoric
+        The bearings, their (Y, Z) system indices, and the parts (K_dev, C_dev)
+        of their stationary coefficients that are not isotropic.
+    polar_inertia : float
+        Total polar mass moment of inertia about the spin axis (kg m²).
+    basis : ndarray or None
+        For a reduced system (Eqs. 33-34), the transformation φ with q = φ ξ; the
+        matrices then act on ξ.
+    """
+
+    M: np.ndarray
+    C: np.ndarray
+    G: np.ndarray
+    K: np.ndarray
+    D: np.ndarray
+    N: np.ndarray
+    H: np.ndarray
+    K_loss: np.ndarray
+    U: np.ndarray
+    V: np.ndarray
+    L_Y: np.ndarray
+    L_Z: np.ndarray
+    n_fe_nodes: int
+    station_fe_node: tuple[int, ...]
+    node_x: np.ndarray
+    bearings: tuple[Bearing, ...]
+    bearing_dofs: tuple[np.ndarray, ...]
+    bearing_deviatoric: tuple[tuple[np.ndarray, np.ndarray], ...]
+    polar_inertia: float
+    rotor: Rotor
+    basis: np.ndarray | None = None
+
+    @property
+    def has_loss(self) -> bool:
+        """True if the "complex" hysteresis model contributes a loss stiffness."""
+        return bool(np.any(self.K_loss))
+
+    @property
+    def ndof(self) -> int:
+        return self.M.shape[0]
+
+    @property
+    def half(self) -> int:
+        """Size of one plane's block: q_y = q[:half], q_z = q[half:]."""
+        return self.ndof // 2
+
+    @property
+    def is_isotropic(self) -> bool:
+        """True if every bearing is isotropic, so the coefficients are constant in R."""
+        return all(b.is_isotropic for b in self.bearings)
+
+    def require_isotropic(self, analysis: str) -> None:
+        """Raise ValueError naming the anisotropic bearings, for constant-coefficient analyses."""
+        bad = [b.node for b in self.bearings if not b.is_isotropic]
+        if bad:
+            raise ValueError(
+                f"{analysis} needs isotropic bearings (kyy = kzz, kzy = -kyz, same for c): the bearings at "
+                f"nodes {bad} are anisotropic, which makes the rotating-frame coefficients periodic. Use the "
+                "time-domain simulator (rotorsim simulate) for this rotor."
+            )
+
+    def damping(self, speed: float) -> np.ndarray:
+        """C + ΩG at spin speed Ω (rad/s)."""
+        return self.C + speed * self.G
+
+    def stiffness(self, speed: float) -> np.ndarray:
+        """K + ΩD − Ω²N at spin speed Ω (rad/s)."""
+        return self.K + speed * self.D - speed**2 * self.N
+
+    def state_matrix(self, speed: float) -> np.ndarray:
+        """A of Eq. (26) for h = {q̇, q}."""
+        n = self.ndof
+        Minv = np.linalg.inv(self.M)
+        A = np.zeros((2 * n, 2 * n))
+        A[:n, :n] = -Minv @ self.damping(speed)
+        A[:n, n:] = -Minv @ self.stiffness(speed)
+        A[n:, :n] = np.eye(n)
+        return A
+
+    def user_node_dofs(self, node: int) -> np.ndarray:
+        """System indices of (Y, Γ, Z, B) of 1-based user node ``node``."""
+        k = self.station_fe_node[node - 1]
+        h = self.half
+        return np.array([2 * k, 2 * k + 1, h + 2 * k, h + 2 * k + 1])
+
+    @property
+    def user_nodes(self) -> tuple[int, ...]:
+        return tuple(range(1, len(self.station_fe_node) + 1))
+
+    def gravity_load(self, theta: float, gravity: tuple[float, float] = (-9.80665, 0.0)) -> np.ndarray:
+        """Gravity load in R at spin angle θ for a stationary acceleration (g_y, g_z) (m/s²).
+
+        Notes
+        -----
+        Eqs. (4), (22), (37): the stationary vector resolved in R is
+        g_Y = g_y cos θ + g_z sin θ, g_Z = −g_y sin θ + g_z cos θ.
+        """
+        gy, gz = gravity
+        c, s = np.cos(theta), np.sin(theta)
+        return (gy * c + gz * s) * self.L_Y + (-gy * s + gz * c) * self.L_Z
+
+
+def to_stationary(q: np.ndarray, theta, half: int) -> np.ndarray:
+    """Rotating-frame DOFs q (…, n) at angle θ to stationary ones: y = Y cos θ − Z sin θ, z = Y sin θ + Z cos θ."""
+    theta = np.asarray(theta)[..., None]
+    c, s = np.cos(theta), np.sin(theta)
+    qy, qz = q[..., :half], q[..., half:]
+    return np.concatenate([c * qy - s * qz, s * qy + c * qz], axis=-1)
+
+
+def to_rotating(q: np.ndarray, theta, half: int) -> np.ndarray:
+    """Inverse of :func:`to_stationary`."""
+    return to_stationary(q, -np.asarray(theta), half)
