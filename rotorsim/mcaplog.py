@@ -339,9 +339,7 @@ class _Layout:
 
 if tuple(VARIABLES) != ("t", "speed", "angle", "acceleration") or tuple(BEARING_VARIABLES) != ("fy", "fz"):
     # write_block names these arguments; a new scalar or bearing variable needs a new argument there.
-    raise ImportError(
-        "rotorsim.results.VARIABLES / BEARING_VARIABLES changed: update RunRecorder.write_block"
-    )
+    raise ImportError("rotorsim.results.VARIABLES / BEARING_VARIABLES changed: update RunRecorder.write_block")
 
 
 def _layout_metadata(nodes, bearing_nodes, flush_every_s: float, schema: bytes) -> dict[str, str]:
@@ -602,9 +600,7 @@ class RunRecorder:
             given[name] = value
         for name, value in given.items():
             if np.shape(value) != expected[name]:
-                raise ValueError(
-                    f"{name} has shape {np.shape(value)}, expected {expected[name]} (k = {k} samples)"
-                )
+                raise ValueError(f"{name} has shape {np.shape(value)}, expected {expected[name]} (k = {k} samples)")
         if k == 0:
             return
         if not np.all(np.isfinite(t)) or t[0] < 0:
@@ -842,9 +838,7 @@ class _Scan:
             elif isinstance(record, Metadata):
                 if record.name in self.metadata:
                     self.damaged = True
-                    self.problems.append(
-                        f"metadata record {record.name!r} at offset {offset} repeats; the first is used"
-                    )
+                    self.problems.append(f"metadata record {record.name!r} at offset {offset} repeats; the first is used")
                 else:
                     self.metadata[record.name] = record.metadata
             elif isinstance(record, Attachment):
@@ -902,15 +896,11 @@ class _Scan:
             elif compression == "":
                 raw = bytes(data)
             else:
-                raise _Damaged(
-                    f"chunk at offset {offset} has unknown compression {compression!r}: {span} dropped"
-                )
+                raise _Damaged(f"chunk at offset {offset} has unknown compression {compression!r}: {span} dropped")
         except _Damaged:
             raise
         except Exception as exc:
-            raise _Damaged(
-                f"chunk at offset {offset} could not be decompressed ({exc}): its {span} dropped"
-            ) from exc
+            raise _Damaged(f"chunk at offset {offset} could not be decompressed ({exc}): its {span} dropped") from exc
         if crc == 0:
             self.unvalidated_chunks += 1
         else:
@@ -930,20 +920,14 @@ class _Scan:
         times = []
         while pos < n:
             if n - pos < 9:
-                raise _Damaged(
-                    f"chunk at offset {offset} ends inside a record although its CRC passed: dropped"
-                )
+                raise _Damaged(f"chunk at offset {offset} ends inside a record although its CRC passed: dropped")
             opcode, length = struct.unpack_from("<BQ", view, pos)
             stop = pos + 9 + length
             if stop > n:
-                raise _Damaged(
-                    f"chunk at offset {offset} ends inside a record although its CRC passed: dropped"
-                )
+                raise _Damaged(f"chunk at offset {offset} ends inside a record although its CRC passed: dropped")
             if opcode == Opcode.MESSAGE:
                 if length < 22:
-                    raise _Damaged(
-                        f"chunk at offset {offset} holds a message record too short to parse: dropped"
-                    )
+                    raise _Damaged(f"chunk at offset {offset} holds a message record too short to parse: dropped")
                 _, _, channel, seq, log_time, _ = _MESSAGE_HEAD.unpack_from(view, pos)
                 found.setdefault(channel, []).append((seq, log_time, view[pos + 31 : stop]))
                 times.append(log_time)
@@ -987,9 +971,7 @@ class _Scan:
                     "passed their CRC checks, so the samples are intact, but metadata may be wrong"
                 )
             self.damaged = True
-            self.problems.append(
-                f"data section CRC check failed (stored {stored:#010x}, computed {computed:#010x}): {why}"
-            )
+            self.problems.append(f"data section CRC check failed (stored {stored:#010x}, computed {computed:#010x}): {why}")
 
     # -- damage and truncation ---------------------------------------------------------------
     def _cut(self, offset: int, what: str, present: int, needed: int) -> None:
@@ -1032,9 +1014,7 @@ class _Scan:
 
         candidates = [
             first(b"\x04\x00\x00\x00zstd", lambda pos: pos - (9 + _CHUNK_FIXED - 4)),
-            first(
-                struct.pack("<I", len(SCENARIO_MEDIA_TYPE)) + SCENARIO_MEDIA_TYPE.encode(), attachment_start
-            ),
+            first(struct.pack("<I", len(SCENARIO_MEDIA_TYPE)) + SCENARIO_MEDIA_TYPE.encode(), attachment_start),
         ]
         for name in (SUMMARY_METADATA, ABORT_METADATA):
             candidates.append(first(struct.pack("<I", len(name)) + name.encode(), lambda pos: pos - 9))
@@ -1143,9 +1123,7 @@ def _assemble(scan: _Scan, path: str) -> ReplayedRun:
                 summary[key] = text
     aborted = scan.metadata.get(ABORT_METADATA)
     if aborted is not None:
-        problems.append(
-            f"the run did not finish: {aborted.get('reason', 'no reason given')} (no summary record)"
-        )
+        problems.append(f"the run did not finish: {aborted.get('reason', 'no reason given')} (no summary record)")
     elif summary is None and scan.closed:
         problems.append("the file was closed without a summary record: the run did not finish")
     scenario = next((a for a in scan.attachments if a.media_type == SCENARIO_MEDIA_TYPE), None)
@@ -1165,14 +1143,10 @@ def _assemble(scan: _Scan, path: str) -> ReplayedRun:
             found = f"{channel.message_encoding} / {schema.name if schema else '?'}"
             raise RunFormatError(f"{path}: channel {TOPIC} carries {found}, not protobuf {SCHEMA_NAME}")
         if schema is None:
-            problems.append(
-                f"the schema record of {TOPIC} was lost; messages decoded by their checked layout"
-            )
+            problems.append(f"the schema record of {TOPIC} was lost; messages decoded by their checked layout")
     elif len(others) == 1 and RUN_METADATA in scan.metadata:
         channel_id = next(iter(others))
-        problems.append(
-            f"the channel record of {TOPIC} was lost; channel {channel_id} messages decoded by their layout"
-        )
+        problems.append(f"the channel record of {TOPIC} was lost; channel {channel_id} messages decoded by their layout")
     elif scan.messages:
         raise RunFormatError(f"{path}: no {TOPIC} channel; this is not a rotorsim run")
     else:
@@ -1217,9 +1191,7 @@ def _assemble(scan: _Scan, path: str) -> ReplayedRun:
             scan.lost = True
     if scan.unvalidated_chunks:
         problems.append(f"{scan.unvalidated_chunks} chunks carry no CRC and could not be validated")
-    recovered = f"{result.samples} samples recovered" + (
-        f" up to t = {result.t[-1]:.6g} s" if result.samples else ""
-    )
+    recovered = f"{result.samples} samples recovered" + (f" up to t = {result.t[-1]:.6g} s" if result.samples else "")
     if scan.end_note is not None:
         problems[scan.end_note] += f"; {recovered}"
     elif problems:
@@ -1262,9 +1234,7 @@ def _decode(items, nodes, bearing_nodes, status, message, path, problems, scan) 
                 f"{where(i)} is {len(data)} bytes long; the RotorState layout for {len(nodes)} nodes and "
                 f"{len(bearing_nodes)} bearings is {layout.size} bytes"
             )
-    raw = np.frombuffer(b"".join(data for _, _, data in items), dtype=np.uint8).reshape(
-        len(items), layout.size
-    )
+    raw = np.frombuffer(b"".join(data for _, _, data in items), dtype=np.uint8).reshape(len(items), layout.size)
     layout.check(raw, where)
     if np.any(np.diff(log_time) <= 0):
         problems.append("messages are not in strictly increasing log time; they were sorted")
@@ -1331,11 +1301,7 @@ def export_csv(run: ReplayedRun | SimulationResult, path: str | os.PathLike) -> 
         blocks.append(stacked.reshape(result.samples, -1))
     stacked = np.stack([getattr(result, "bearing_" + name) for name in BEARING_VARIABLES], axis=-1)
     blocks.append(stacked.reshape(result.samples, -1))
-    table = (
-        np.hstack(blocks)
-        if result.samples
-        else np.zeros((0, len(csv_columns(result.nodes, result.bearing_nodes))))
-    )
+    table = np.hstack(blocks) if result.samples else np.zeros((0, len(csv_columns(result.nodes, result.bearing_nodes))))
     header = ",".join(csv_columns(result.nodes, result.bearing_nodes))
     with open(path, "w", encoding="utf-8", newline="\n") as f:
         np.savetxt(f, table, fmt="%.17g", delimiter=",", header=header, comments="")

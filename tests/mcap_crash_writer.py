@@ -42,8 +42,7 @@ def indexed_run(i0: int, i1: int, nodes=NODES, bearing_nodes=BEARING_NODES) -> S
     n_nodes, n_bear = len(nodes), len(bearing_nodes)
     t = np.arange(i0, i1) * DT
     motions = [
-        NodeMotion(*(1e-4 * _columns(i0, i1, 10 * frame + k, n_nodes) for k in range(len(NODE_VARIABLES))))
-        for frame in (1, 2)
+        NodeMotion(*(1e-4 * _columns(i0, i1, 10 * frame + k, n_nodes) for k in range(len(NODE_VARIABLES)))) for frame in (1, 2)
     ]
     return SimulationResult(
         t=t,

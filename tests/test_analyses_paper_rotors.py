@@ -66,7 +66,9 @@ def test_printed_hysteresis_is_unphysical_below_critical(uniform_scenario):
     rotor = uniform_scenario.rotor
     lossy = tuple(dataclasses.replace(e, loss_factor=0.02) for e in rotor.elements)
     paper = assemble(dataclasses.replace(rotor, elements=lossy))
-    complex_ = assemble(dataclasses.replace(rotor, elements=lossy, options=dataclasses.replace(rotor.options, hysteresis="complex")))
+    complex_ = assemble(
+        dataclasses.replace(rotor, elements=lossy, options=dataclasses.replace(rotor.options, hysteresis="complex"))
+    )
     speed = 1000 / RPM
     assert growth_rate(paper, speed) > 0  # PAPER-NOTES: unstable at 1000 rpm, below 4368 rpm
     modes = whirl(complex_, speed)

@@ -23,9 +23,7 @@ from mcap.reader import make_reader
 
 from rotorsim import mcaplog
 
-_spec = importlib.util.spec_from_file_location(
-    "mcap_crash_writer", Path(__file__).with_name("mcap_crash_writer.py")
-)
+_spec = importlib.util.spec_from_file_location("mcap_crash_writer", Path(__file__).with_name("mcap_crash_writer.py"))
 helpers = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(helpers)
 

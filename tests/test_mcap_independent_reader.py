@@ -22,9 +22,7 @@ from mcap_protobuf.decoder import DecoderFactory
 from rotorsim import mcaplog
 from rotorsim.results import BEARING_VARIABLES, NODE_VARIABLES
 
-_spec = importlib.util.spec_from_file_location(
-    "mcap_crash_writer", Path(__file__).with_name("mcap_crash_writer.py")
-)
+_spec = importlib.util.spec_from_file_location("mcap_crash_writer", Path(__file__).with_name("mcap_crash_writer.py"))
 helpers = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(helpers)
 
@@ -100,9 +98,7 @@ def test_times_sequence_and_values(source, path):
     for k, node in enumerate(source.nodes):
         assert {s.nodes[k].node for s in states} == {node}
         for name in NODE_VARIABLES:
-            np.testing.assert_array_equal(
-                [getattr(s.nodes[k], name) for s in states], getattr(source.stationary, name)[:, k]
-            )
+            np.testing.assert_array_equal([getattr(s.nodes[k], name) for s in states], getattr(source.stationary, name)[:, k])
             np.testing.assert_array_equal(
                 [getattr(s.nodes[k], name + "_rot") for s in states], getattr(source.rotating, name)[:, k]
             )
@@ -166,9 +162,7 @@ def test_foxglove_layout_paths_exist_in_the_schema():
     for fd in descriptor_pb2.FileDescriptorSet.FromString(mcaplog.descriptor_set()).file:
         pool.Add(fd)
     state = pool.FindMessageTypeByName(mcaplog.SCHEMA_NAME)
-    layout = json.loads(
-        (Path(__file__).resolve().parents[1] / "scenarios" / "foxglove-layout.json").read_text()
-    )
+    layout = json.loads((Path(__file__).resolve().parents[1] / "scenarios" / "foxglove-layout.json").read_text())
     paths = [p["value"] for c in layout["configById"].values() for p in c.get("paths", [])]
     paths += [c["xAxisPath"]["value"] for c in layout["configById"].values() if "xAxisPath" in c]
     ours = [p for p in paths if p.startswith(mcaplog.TOPIC + ".")]

@@ -19,9 +19,7 @@ from mcap.writer import Writer
 from rotorsim import mcaplog
 from rotorsim.results import BEARING_VARIABLES, NODE_VARIABLES, VARIABLES
 
-_spec = importlib.util.spec_from_file_location(
-    "mcap_crash_writer", Path(__file__).with_name("mcap_crash_writer.py")
-)
+_spec = importlib.util.spec_from_file_location("mcap_crash_writer", Path(__file__).with_name("mcap_crash_writer.py"))
 helpers = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(helpers)
 
@@ -152,17 +150,13 @@ def test_refuses_a_message_of_another_layout(source, tmp_path):
     with open(path, "wb") as f:
         writer = Writer(f)
         writer.start()
-        writer.add_metadata(
-            mcaplog.RUN_METADATA, {"nodes": json.dumps(NODES), "bearing_nodes": json.dumps(BEARING_NODES)}
-        )
+        writer.add_metadata(mcaplog.RUN_METADATA, {"nodes": json.dumps(NODES), "bearing_nodes": json.dumps(BEARING_NODES)})
         schema = writer.register_schema(mcaplog.SCHEMA_NAME, "protobuf", mcaplog.descriptor_set())
         channel = writer.register_channel(mcaplog.TOPIC, "protobuf", schema)
         writer.add_message(channel, 1, good[: layout.size], 1, 0)
         writer.add_message(channel, 2, bytes(bad), 2, 1)
         writer.finish()
-    with pytest.raises(
-        mcaplog.RunFormatError, match="message 1 .* does not have the RotorState layout.*byte 0"
-    ):
+    with pytest.raises(mcaplog.RunFormatError, match="message 1 .* does not have the RotorState layout.*byte 0"):
         mcaplog.read_run(path)
 
 
@@ -173,9 +167,7 @@ def test_refuses_a_message_of_another_length(source, tmp_path):
     with open(path, "wb") as f:
         writer = Writer(f)
         writer.start()
-        writer.add_metadata(
-            mcaplog.RUN_METADATA, {"nodes": json.dumps(NODES), "bearing_nodes": json.dumps(BEARING_NODES)}
-        )
+        writer.add_metadata(mcaplog.RUN_METADATA, {"nodes": json.dumps(NODES), "bearing_nodes": json.dumps(BEARING_NODES)})
         schema = writer.register_schema(mcaplog.SCHEMA_NAME, "protobuf", mcaplog.descriptor_set())
         channel = writer.register_channel(mcaplog.TOPIC, "protobuf", schema)
         writer.add_message(channel, 1, good[:-9], 1, 0)  # as if a zero field had been left out

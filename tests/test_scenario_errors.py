@@ -18,14 +18,24 @@ CATALOGUE = [
     # (edit, expected key, expected fragment of the problem)
     (lambda t: t.replace("length = 0.26", "length = -0.26"), "elements[1].length", "must be > 0"),
     (lambda t: t.replace("length = 0.26", "lenght = 0.26"), "elements[1].lenght", "unknown key; allowed keys: length"),
-    (lambda t: t.replace('material = "steel"', 'material = "titanium"', 1), "elements[1].material", "unknown material 'titanium'; defined: steel"),
+    (
+        lambda t: t.replace('material = "steel"', 'material = "titanium"', 1),
+        "elements[1].material",
+        "unknown material 'titanium'; defined: steel",
+    ),
     (lambda t: t.replace("node = 8", "node = 12"), "disks[2].node", "node 12 does not exist; this shaft has nodes 1 .. 8"),
     (lambda t: t.replace("mass = 196.2", 'mass = "heavy"'), "disks[1].mass", "must be a number"),
     (lambda t: t.replace("k = 0.33e8      # N/m", "k = nan"), "bearings[1].k", "must be finite"),
     (lambda t: t.replace("[materials.steel]", "[materials.steel]\ncolour = 'grey'"), "materials.steel.colour", "unknown key"),
     (lambda t: t.replace("young_modulus = 2.078e11   # Pa\n", ""), "materials.steel.young_modulus", "missing; required (Pa)"),
     (lambda t: t + "\n[bogus]\nx = 1\n", "bogus", "unknown top-level key"),
-    (lambda t: t.replace("[model]", "[model]\nhysteresis = 'magic'\n", 1).replace("rotary_inertia = true\nshear = true", "rotary_inertia = true"), "model.hysteresis", "must be one of 'paper', 'complex'"),
+    (
+        lambda t: t.replace("[model]", "[model]\nhysteresis = 'magic'\n", 1).replace(
+            "rotary_inertia = true\nshear = true", "rotary_inertia = true"
+        ),
+        "model.hysteresis",
+        "must be one of 'paper', 'complex'",
+    ),
     (lambda t: t.replace("node = 7", "node = 2"), "bearings", "two bearings at node 2"),
     (lambda t: t.replace("Iy = 6.545e-5\n", ""), "elements[3].Iy", "missing; give radius, or all of area, Iy and Iz"),
     (lambda t: t.replace("count = 2", "count = 0"), "elements[3].count", "positive integer"),
@@ -127,8 +137,10 @@ def test_cli_contract_json():
     assert abs(crit[0] - 2555.86) < 0.5 and crit == sorted(crit)
     camp = json.loads(run_cli("campbell", scen, "--speeds", "0:20000:5", "--json").stdout)
     assert len(camp["speed_rpm"]) == 5 and len(camp["whirl_speeds_rpm"]) == 5
-    stab = json.loads(run_cli("stability", str(SCENARIOS / "jei_lee_uniform_shaft.toml"), "--speeds", "4000:5000:11", "--json").stdout)
-    (lo, hi), = stab["unstable_regions_rpm"]
+    stab = json.loads(
+        run_cli("stability", str(SCENARIOS / "jei_lee_uniform_shaft.toml"), "--speeds", "4000:5000:11", "--json").stdout
+    )
+    ((lo, hi),) = stab["unstable_regions_rpm"]
     assert abs(lo - 4368.09) < 0.1 and abs(hi - 4723.59) < 0.1
     resp = json.loads(run_cli("response", scen, "--speeds", "1000:3000:3", "--json").stdout)
     assert len(resp["unbalance_amplitude_m"]) == 3 and resp["nodes"] == list(range(1, 9))
