@@ -268,6 +268,17 @@ class Simulator:
         return jac
 
     # -- steady and static states ----------------------------------------------------------
+    def static_sag(self, angle: float) -> np.ndarray:
+        """Physical static deflection under gravity at standstill and spin angle θ, all bearing
+        stiffness included (the anisotropic part turned into R at θ)."""
+        s = self.system
+        K = s.K.copy()
+        c, sn = math.cos(angle), math.sin(angle)
+        R = np.array([[c, -sn], [sn, c]])
+        for dofs, Kd, _ in self._aniso:
+            K[np.ix_(dofs, dofs)] += R.T @ Kd @ R
+        return np.linalg.solve(K, s.gravity_load(angle, self.loads.gravity))
+
     def steady_state(self, speed: float, angle: float, accel: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
         """Physical (q, q̇) of the steady unbalance + gravity response (Eqs. 36, 39) at (Ω, θ).
 
@@ -423,7 +434,7 @@ def simulate(
     elif initial == "rest":
         q0, v0 = np.zeros(system.ndof), np.zeros(system.ndof)
     elif initial == "sag":
-        q0 = np.linalg.solve(system.K, system.gravity_load(angle0, loads.gravity))
+        q0 = sim.static_sag(angle0)
         v0 = speed0 * _spin_velocity(q0, system.half)
     else:
         q0, v0 = sim.steady_state(speed0, angle0, accel0)
