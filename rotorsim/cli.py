@@ -204,9 +204,22 @@ class _ProgressBar:
             sys.stderr.write("\n")
 
 
+class Terminated(BaseException):
+    """SIGTERM during a run: unwinds like Ctrl-C so that logs are closed properly."""
+
+
+def _on_sigterm(signum, frame):
+    raise Terminated()
+
+
 def cmd_simulate(args) -> None:
+    import signal
+
     from .scenario import run_settings
     from .simulate import simulate
+
+    if hasattr(signal, "SIGTERM"):
+        signal.signal(signal.SIGTERM, _on_sigterm)
 
     scenario, system = _load(args.scenario)
     rs = run_settings(scenario)
@@ -282,6 +295,41 @@ def cmd_simulate(args) -> None:
         raise SystemExit(1)
 
 
+def cmd_replay(args) -> None:
+    from .mcaplog import export_csv, read_run, summarize
+
+    run = read_run(args.log)
+    info = summarize(run)
+    res = run.result
+    out = dict(info)
+    if run.summary is not None:
+        out["peaks"] = run.summary.get("peaks")
+    if args.csv:
+        export_csv(run, args.csv)
+        out["csv"] = args.csv
+    if args.plot and res.samples:
+        from . import plot
+
+        base = args.plot[:-4] if args.plot.endswith(".png") else args.plot
+        speed_rpm = res.speed * RPM
+        if res.samples > 1 and np.ptp(speed_rpm) > 1.0:
+            plot.runup(res, args.plot, title=f"Replay: {run.scenario_name}")
+        else:
+            plot.traces(res, args.plot, title=f"Replay: {run.scenario_name}")
+        plot.orbit(res, base + "-orbit.png", node=res.nodes[len(res.nodes) // 2], title=f"Orbit: {run.scenario_name}")
+        out["plots"] = [args.plot, base + "-orbit.png"]
+    rows = [
+        f"{args.log}: {run.scenario_name}",
+        f"  status:  {info['status']}{'' if run.complete else '  (the run did not finish or the file is damaged)'}",
+        f"  samples: {info['samples']}, t = {info['t_start']} .. {info['t_end']} s",
+    ]
+    rows += [f"  problem: {p}" for p in run.problems]
+    for key in ("csv", "plots"):
+        if key in out:
+            rows.append(f"  {key}: {out[key]}")
+    _emit(args, out, "\n".join(rows))
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="rotorsim",
@@ -321,6 +369,18 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", metavar="RUN.mcap", help="record the run to an MCAP log as it goes")
     s.add_argument("--modes", type=int, default=None, metavar="R", help="override simulation.modes (0 = full model)")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
+    s = sub.add_parser(
+        "replay",
+        help="summarise, export and plot a recorded MCAP run (also one cut short)",
+        description="Read an MCAP log written by 'rotorsim simulate --out' (also one that was cut short or "
+        "damaged: it is read up to the last intact chunk and what was lost is reported).",
+        epilog=EPILOG,
+    )
+    s.add_argument("log", metavar="RUN.mcap", help="MCAP log")
+    s.add_argument("--csv", metavar="OUT.csv", help="export every sample to CSV")
+    s.add_argument("--plot", metavar="OUT.png", help="amplitude vs speed (run-ups) or time traces, plus an orbit")
+    s.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    s.set_defaults(func=cmd_replay)
     return p
 
 
@@ -338,8 +398,8 @@ def main(argv=None) -> int:
     except (ScenarioError, ModelError, CliError, ValueError, OSError) as exc:
         print(f"rotorsim: error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("rotorsim: interrupted", file=sys.stderr)
+    except (KeyboardInterrupt, Terminated):
+        print("rotorsim: interrupted; any log written so far was closed and stays readable", file=sys.stderr)
         return 130
     return 0
 

@@ -100,23 +100,26 @@ def response(resp, path, nodes=None, critical_rpm=None, title="Forced response")
 
 
 def runup(result, path, nodes=None, critical_rpm=None, title="Run-up"):
-    """Stationary-frame radius vs spin speed (and vs time if the speed is not monotonic)."""
+    """Order-tracked 1× amplitude vs spin speed (the raw stationary radius faint behind it)."""
     plt = _plt()
     fig, ax = plt.subplots(figsize=(7, 4.5))
     sp = result.speed * RPM
     rad = result.stationary.radius()
+    amp = result.order_amplitude(1)
     cols = range(len(result.nodes)) if nodes is None else [result.node_index(k) for k in nodes]
-    monotonic = np.all(np.diff(sp) >= -1e-9) and sp[-1] > sp[0]
+    monotonic = bool(np.all(np.diff(sp) >= -1e-9) and sp[-1] > sp[0])
     x = sp if monotonic else result.t
     for k in cols:
-        ax.plot(x, rad[:, k] * 1e6, lw=1, label=f"node {result.nodes[k]}")
+        (line,) = ax.plot(x, amp[:, k] * 1e6, lw=1.4, label=f"node {result.nodes[k]}, 1×")
+        ax.plot(x, rad[:, k] * 1e6, lw=0.5, alpha=0.25, color=line.get_color())
     if critical_rpm is not None and monotonic:
         for c in critical_rpm:
             if sp.min() <= c <= sp.max():
                 ax.axvline(c, color="0.4", ls=":", lw=0.9)
     ax.set_xlabel("spin speed (rpm)" if monotonic else "time (s)")
-    ax.set_ylabel("radius, stationary frame (µm)")
-    ax.set_title(title + ("  (dotted: major critical speeds)" if critical_rpm is not None and monotonic else ""))
+    ax.set_ylabel("amplitude, stationary frame (µm)")
+    note = "  (dotted: major critical speeds; faint: radius incl. sag)" if critical_rpm is not None and monotonic else ""
+    ax.set_title(title + note, fontsize=10)
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     return _save(fig, path)
@@ -127,6 +130,8 @@ def orbit(result, path, node, last_seconds=None, title="Orbit"):
     plt = _plt()
     k = result.node_index(node)
     sel = slice(None)
+    if last_seconds is None and result.samples > 1 and result.speed[-1] > 0:
+        last_seconds = min(result.t[-1] - result.t[0], 10 * 2 * np.pi / result.speed[-1])  # last ten revolutions
     if last_seconds is not None:
         sel = result.t >= result.t[-1] - last_seconds
     fig, ax = plt.subplots(figsize=(5, 5))

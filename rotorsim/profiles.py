@@ -80,6 +80,27 @@ class SpeedTable:
         w0 = self.speeds[i]
         return w0 + a * dt, a, self._angles[i] + w0 * dt + 0.5 * a * dt * dt
 
+    def compiled(self) -> Callable[[float], tuple[float, float, float]]:
+        """:meth:`state` as a closure over local constants, for the right-hand side's hot path."""
+        if len(self.times) == 1:
+            t0, w, a0 = self.times[0], self.speeds[0], self.angle0
+            return lambda t: (w, 0.0, a0 + w * (t - t0))
+        if len(self.times) == 2:
+            t0, t1 = self.times
+            w0, w1 = self.speeds
+            a, th0, th1 = self._slopes[0], self._angles[0], self._angles[1]
+
+            def state(t):
+                if t <= t0:
+                    return w0, 0.0, th0 + w0 * (t - t0)
+                if t >= t1:
+                    return w1, 0.0, th1 + w1 * (t - t1)
+                dt = t - t0
+                return w0 + a * dt, a, th0 + w0 * dt + 0.5 * a * dt * dt
+
+            return state
+        return self.state
+
     def arrays(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Vectorised :meth:`state` over sample times."""
         out = np.array([self.state(float(x)) for x in np.asarray(t).ravel()]).reshape(-1, 3)

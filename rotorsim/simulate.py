@@ -211,17 +211,18 @@ class Simulator:
         ext = self._external_matrix(c) if forces or self._aniso else None
         Ip = self.polar_inertia
 
+        state = None if torque else kinematics.compiled()
+
         def f(t, x):
             q, v = x[:n], x[n : 2 * n]
             if torque:
                 th, om = x[2 * n], x[2 * n + 1]
                 dom = kinematics.torque(t, om) / Ip
             else:
-                om, dom, th = kinematics.state(t)
+                om, dom, th = state(t)
             ct, st = cos(th), sin(th)
-            w = concat(
-                (q, om * q, (om * om) * q, dom * q, v, om * v, (om * om * ub, dom * ub, gy * ct + gz * st, gz * ct - gy * st))
-            )
+            om2 = om * om
+            w = concat((q, om * q, om2 * q, dom * q, v, om * v, (om2 * ub, dom * ub, gy * ct + gz * st, gz * ct - gy * st)))
             a = big @ w
             if ext is not None:
                 a = a + ext(t, q, v, om, ct, st)
