@@ -330,6 +330,94 @@ def cmd_replay(args) -> None:
     _emit(args, out, "\n".join(rows))
 
 
+def cmd_demo(args) -> None:
+    """The main job on the embedded default: run-up with a log, plots, the FMU, a summary."""
+    from importlib.resources import files
+    from pathlib import Path
+
+    from . import plot
+    from .analysis.critical import critical_speeds
+    from .analysis.modal import campbell
+    from .assembly import assemble
+    from .mcaplog import RunRecorder, run_metadata
+    from .scenario import load, run_settings
+    from .simulate import simulate
+
+    t_start = time.perf_counter()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    scen_path = out / "demo.toml"
+    scen_path.write_text(files("rotorsim.data").joinpath("demo.toml").read_text(encoding="utf-8"), encoding="utf-8")
+    scenario = load(scen_path)
+    rs = run_settings(scenario)
+    system = assemble(scenario.rotor)
+    crit = critical_speeds(system) * RPM
+    log = out / "demo-runup.mcap"
+    bar = _ProgressBar(enabled=not args.quiet and sys.stderr.isatty())
+    with RunRecorder(
+        log,
+        nodes=rs.nodes,
+        bearing_nodes=tuple(b.node for b in system.bearings),
+        metadata=run_metadata(scenario, rs, rs.modes),
+        scenario_name=scen_path.name,
+        scenario_text=scenario.text,
+    ) as rec:
+        result = simulate(
+            system,
+            rs.kinematics,
+            rs.duration,
+            sample_rate=rs.sample_rate,
+            modes=rs.modes,
+            loads=rs.loads,
+            solver=rs.solver,
+            initial=rs.initial,
+            nodes=rs.nodes,
+            progress=bar,
+            sink=lambda b: rec.write_block(
+                b.t, b.speed, b.angle, b.acceleration, b.stationary, b.rotating, b.bearing_fy, b.bearing_fz
+            ),
+        )
+        rec.finish({"status": result.status, "samples": result.samples, "peaks": result.peaks()})
+    bar.close()
+    files_out = {"scenario": str(scen_path), "log": str(log)}
+    files_out["runup_plot"] = plot.runup(result, out / "runup.png", critical_rpm=crit, title="Run-up 0-8000 rpm, 1× amplitude")
+    camp = campbell(system, np.linspace(0, 10000, 51) / RPM, n_modes=8)
+    files_out["campbell_plot"] = plot.campbell(
+        camp, out / "campbell.png", crit, title="Campbell diagram, general rotor (Table 3)"
+    )
+    fmu_note = ""
+    try:
+        from .fmubuild import build_fmu
+
+        files_out["fmu"] = str(build_fmu(scen_path, out / "Rotor.fmu"))
+    except Exception as exc:  # the FMU is optional for the demo; say why it is missing
+        fmu_note = f"FMU not built: {exc}"
+    files_out = {k: str(v) for k, v in files_out.items()}
+    summary = {
+        "status": result.status,
+        "samples": result.samples,
+        "critical_speeds_rpm": [float(c) for c in crit[:8]],
+        "peaks": result.peaks(),
+        "files": files_out,
+        "wall_s": round(time.perf_counter() - t_start, 2),
+    }
+    if fmu_note:
+        summary["fmu_note"] = fmu_note
+    rows = [
+        "rotorsim demo: the Jei & Lee general rotor (Table 3), run up 0 -> 8000 rpm in 1 s with unbalance and gravity",
+        "  major critical speeds (rpm): " + ", ".join(f"{c:.0f}" for c in crit[:6]),
+        f"  run: {result.status}, {result.samples} samples, {rs.modes} modes per plane",
+    ]
+    for p in result.peaks():
+        rows.append(f"  node {p['node']}: peak radius {p['amplitude_m'] * 1e6:7.1f} um at {p['speed_rpm']:6.0f} rpm")
+    rows.append("  files:")
+    rows += [f"    {k:14s} {v}" for k, v in files_out.items()]
+    if fmu_note:
+        rows.append("  " + fmu_note)
+    rows.append(f"  done in {summary['wall_s']} s. Next: rotorsim replay {log} --plot replay.png")
+    _emit(args, summary, "\n".join(rows))
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="rotorsim",
@@ -369,6 +457,18 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", metavar="RUN.mcap", help="record the run to an MCAP log as it goes")
     s.add_argument("--modes", type=int, default=None, metavar="R", help="override simulation.modes (0 = full model)")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
+    s = sub.add_parser(
+        "demo",
+        help="the main job on an embedded default: run-up with MCAP log, run-up and Campbell plots, FMU",
+        description="Run the general rotor of the paper (Table 3) up through its first critical speeds with "
+        "gravity and unbalance, log it to MCAP, draw the run-up and the Campbell diagram, build the FMU, "
+        "and print where everything is.",
+        epilog=EPILOG,
+    )
+    s.add_argument("--out", default="rotorsim-demo", metavar="DIR", help="output folder (default ./rotorsim-demo)")
+    s.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    s.add_argument("--quiet", action="store_true", help="no progress bar")
+    s.set_defaults(func=cmd_demo)
     s = sub.add_parser(
         "replay",
         help="summarise, export and plot a recorded MCAP run (also one cut short)",
