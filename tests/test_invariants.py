@@ -58,7 +58,7 @@ def axisymmetric_rotor(shear=True):
     el = lambda L, r: ShaftElement.round(L, r, STEEL)  # noqa: E731
     elements = (el(0.26, 0.05), el(0.2, 0.05), el(0.44, 0.06), el(0.44, 0.06), el(0.2, 0.075), el(0.16, 0.05), el(0.3, 0.05))
     disks = (Disk(1, 196.2, 3.9237, 2.6158, 2.6158, 0.0, (1e-5, 0.0)), Disk(8, 55.18, 0.6207, 0.3564, 0.3564, 0.0, (0.0, 2e-5)))
-    bearings = (Bearing.isotropic(2, 0.33e8, 0.18e4, 1e6, 0.0), Bearing.isotropic(7, 0.33e8, 0.18e4))
+    bearings = (Bearing.isotropic(2, 0.33e8, 0.18e4, 1e6, 50.0), Bearing.isotropic(7, 0.33e8, 0.18e4))
     return Rotor(elements, disks, bearings, ModelOptions(shear=shear))
 
 
