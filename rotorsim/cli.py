@@ -69,6 +69,12 @@ def cmd_whirl(args) -> None:
         w, ld, fwd = st.whirl_speeds * RPM, st.log_decrements, st.forward
         label = "stationary"
     n = min(args.count, len(w)) if args.count else len(w)
+    if args.plot:
+        from . import plot
+
+        plot.mode_shapes(
+            system, modes, args.plot, count=min(4, len(modes.whirl_speeds)), title=f"Mode shapes at {args.speed:g} rpm"
+        )
     rows = [f"{'mode':>4}  {'whirl speed (rpm)':>18}  {'log decrement':>14}  direction ({label})"]
     for i in range(n):
         rows.append(f"{i + 1:>4}  {w[i]:>18.2f}  {ld[i]:>14.4e}  {'forward' if fwd[i] else 'backward'}")
@@ -439,7 +445,7 @@ def build_parser() -> argparse.ArgumentParser:
         s.set_defaults(func=func)
         return s
 
-    s = add("whirl", cmd_whirl, "damped whirl speeds and log decrements at one spin speed (Eqs. 26-29)")
+    s = add("whirl", cmd_whirl, "damped whirl speeds and log decrements at one spin speed (Eqs. 26-29)", plot=True)
     s.add_argument("--speed", type=float, required=True, metavar="RPM", help="spin speed (rpm)")
     s.add_argument("--frame", choices=("rotating", "stationary"), default="rotating", help="reference frame (default rotating)")
     s.add_argument("--modes", type=int, default=0, metavar="R", help="modal transform with R modes per plane (Sec. 4); 0 = full")

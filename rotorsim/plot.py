@@ -164,23 +164,27 @@ def traces(result, path, nodes=None, title="Time traces"):
 
 
 def mode_shapes(system, modes, path, count=4, title="Mode shapes"):
-    """Real parts of the Y and Z translations of the lowest modes along the shaft."""
+    """Deflected shape of the lowest modes along the shaft: Y and Z translations at the instant
+    of largest deflection (solid) and a quarter period later (dashed), rotating frame."""
     plt = _plt()
     fig, axes = plt.subplots(count, 1, figsize=(7, 1.8 * count), sharex=True)
     axes = np.atleast_1d(axes)
     x = system.node_x
-    h = system.half
     for i, ax in enumerate(axes):
         if i >= modes.shapes.shape[1]:
             break
         q = modes.shapes[:, i] if system.basis is None else system.basis @ modes.shapes[:, i]
-        y, z = q[0:h:2], q[h::2]
-        ph = np.exp(-1j * np.angle(y[np.argmax(np.abs(y))] if np.abs(y).max() > np.abs(z).max() else z[np.argmax(np.abs(z))]))
-        ax.plot(x, (y * ph).real, "b.-", label="Y")
-        ax.plot(x, (z * ph).real, "r.-", label="Z")
+        h = q.shape[0] // 2
+        u = np.concatenate([q[0:h:2], q[h::2]])  # translations only
+        phase = -0.5 * np.angle(u @ u)  # maximises |Re(u e^{jφ})|
+        for shift, style in ((0.0, "-"), (0.5 * np.pi, "--")):
+            d = (q * np.exp(1j * (phase + shift))).real
+            ax.plot(x, d[0:h:2], "b" + style, marker="." if shift == 0 else None, label="Y" if shift == 0 else None)
+            ax.plot(x, d[h::2], "r" + style, marker="." if shift == 0 else None, label="Z" if shift == 0 else None)
+        ax.axhline(0, color="k", lw=0.5)
         ax.set_ylabel(f"{modes.whirl_speeds[i] * RPM:.0f} rpm", fontsize=8)
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=8)
-    axes[0].set_title(title + " (rotating frame)")
+    axes[0].set_title(title + " (rotating frame; dashed: a quarter period later)", fontsize=10)
     axes[-1].set_xlabel("axial position (m)")
     return _save(fig, path)
