@@ -76,26 +76,28 @@ def stability(data: dict, path, title="Stability map"):
 
 
 def response(resp, path, nodes=None, critical_rpm=None, title="Forced response"):
-    """Bode-style unbalance (1×) and gravity (2×, static sag) amplitudes vs speed."""
+    """Bode-style unbalance (1×) and gravity (2×) amplitudes vs speed, stationary frame."""
     plt = _plt()
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    has_unbalance = bool(np.any(resp.unbalance > 0))
+    has_gravity = bool(np.any(resp.gravity_2x > 0))
+    panels = [p for p, on in (("unbalance", has_unbalance), ("gravity", has_gravity)) if on] or ["unbalance"]
+    fig, axes = plt.subplots(len(panels), 1, figsize=(7, 3.2 * len(panels)), sharex=True, squeeze=False)
     sp = resp.speed * RPM
     cols = range(len(resp.nodes)) if nodes is None else [resp.nodes.index(k) for k in nodes]
-    for k in cols:
-        a1.semilogy(sp, np.maximum(resp.unbalance[:, k], 1e-15), label=f"node {resp.nodes[k]}")
-        a2.semilogy(sp, np.maximum(resp.gravity_2x[:, k], 1e-15), label=f"node {resp.nodes[k]} 2×")
-    a1.set_ylabel("unbalance 1× amplitude (m)")
-    a2.set_ylabel("gravity 2× amplitude (m)")
-    a2.set_xlabel("spin speed (rpm)")
-    if critical_rpm is not None:
-        for c in critical_rpm:
-            if sp[0] <= c <= sp[-1]:
-                a1.axvline(c, color="0.5", ls=":", lw=0.8)
-                a2.axvline(c / 2, color="0.5", ls=":", lw=0.8)
-    a1.legend(fontsize=8)
-    a1.set_title(title)
-    for a in (a1, a2):
-        a.grid(alpha=0.3, which="both")
+    for ax, panel in zip(axes[:, 0], panels):
+        data = resp.unbalance if panel == "unbalance" else resp.gravity_2x
+        for k in cols:
+            ax.semilogy(sp, np.maximum(data[:, k], 1e-15), label=f"node {resp.nodes[k]}")
+        ax.set_ylabel("unbalance 1× amplitude (m)" if panel == "unbalance" else "gravity 2× amplitude (m)")
+        if critical_rpm is not None:
+            for c in critical_rpm:
+                x = c if panel == "unbalance" else c / 2
+                if sp[0] <= x <= sp[-1]:
+                    ax.axvline(x, color="0.5", ls=":", lw=0.8)
+        ax.grid(alpha=0.3, which="both")
+    axes[0, 0].legend(fontsize=8, ncol=2)
+    axes[0, 0].set_title(title + "  (dotted: critical speeds, ½ of them for 2×)", fontsize=10)
+    axes[-1, 0].set_xlabel("spin speed (rpm)")
     return _save(fig, path)
 
 
