@@ -433,6 +433,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--version", action="version", version=f"rotorsim {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
+    from .fmubuild import add_fmu_command
 
     def add(name, func, help_, speeds=False, plot=False):
         s = sub.add_parser(name, help=help_, description=help_, epilog=EPILOG)
@@ -487,6 +488,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--plot", metavar="OUT.png", help="amplitude vs speed (run-ups) or time traces, plus an orbit")
     s.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     s.set_defaults(func=cmd_replay)
+    add_fmu_command(sub)
     return p
 
 

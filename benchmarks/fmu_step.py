@@ -1,0 +1,150 @@
+"""Per-step cost of the rotor FMU against calling the stepper directly; real-time factors at 1 ms.
+
+    OPENBLAS_NUM_THREADS=1 python benchmarks/fmu_step.py [--repeats 5] [--steps 1000]
+
+For the general rotor (fmu/scenarios/general_rotor_runup.toml), full (r = 0) and reduced
+(r = 6 modes per plane), in three drives: constant speed (kinematic, Ω̇ = 0: the cached
+exact transition), a kinematic ramp and the torque drive (Ω̇ ≠ 0: Magnus sub-steps).
+Each cell is the median of ``--repeats`` runs of ``--steps`` steps of 1 ms:
+
+* direct: RotorStepper.step + outputs() in this process;
+* FMU: FMPy's FMU2Slave, per step one setReal of the drive input, doStep, one getReal
+  of every output (12 values), the way an importer uses it;
+* solve_ivp: the stepper's previous per-step solve_ivp call (method="solve_ivp").
+
+Real-time factor = 1 ms / (wall time per step).  Writes benchmarks/fmu_results.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+SCENARIO = ROOT / "fmu" / "scenarios" / "general_rotor_runup.toml"
+H = 1e-3
+DRIVES = {
+    "constant 300 rad/s": ("kinematic", lambda k: (300.0, 0.0)),
+    "ramp 200 rad/s + 150 rad/s²": ("kinematic", lambda k: (200.0 + 150.0 * k * H, 150.0)),
+    "torque 1200 N m": ("torque", None),
+}
+
+
+def direct(system, sc, modes, drive, profile, steps, method="exact"):
+    from rotorsim.simulate import Force, Loads
+    from rotorsim.stepper import RotorStepper
+
+    st = RotorStepper(
+        system,
+        modes=modes,
+        loads=Loads(gravity=sc.gravity, forces=(Force(4),)),
+        drive=drive,
+        load_viscous=1.0,
+        sensor_nodes=(1, 4, 8),
+        method=method,
+    )
+    st.reset(200.0 if drive == "kinematic" else 100.0, drive_torque=1200.0)
+    t0 = time.perf_counter()
+    for k in range(steps):
+        if drive == "torque":
+            st.step(H, drive_torque=1200.0)
+        else:
+            speed, accel = profile(k)
+            st.step(H, speed=speed, acceleration=accel)
+        st.outputs()
+    return (time.perf_counter() - t0) / steps
+
+
+def via_fmu(fmu_path, unzipped, md, modes, drive, profile, steps):
+    from fmpy.fmi2 import FMU2Slave
+
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    outs = [v.valueReference for v in md.modelVariables if v.causality == "output"]
+    s = FMU2Slave(guid=md.guid, unzipDirectory=unzipped, modelIdentifier=md.coSimulation.modelIdentifier, instanceName="bench")
+    s.instantiate()
+    s.setupExperiment(startTime=0.0)
+    s.setInteger([vr["modes"]], [modes])
+    s.setString([vr["drive"]], [drive])
+    s.setReal([vr["initial_speed"], vr["speed"]], [100.0, 200.0])
+    s.enterInitializationMode()
+    s.exitInitializationMode()
+    t = 0.0
+    t0 = time.perf_counter()
+    for k in range(steps):
+        if drive == "torque":
+            s.setReal([vr["drive_torque"]], [1200.0])
+        else:
+            s.setReal([vr["speed"], vr["acceleration"]], list(profile(k)))
+        s.doStep(currentCommunicationPoint=t, communicationStepSize=H)
+        t += H
+        s.getReal(outs)
+    wall = (time.perf_counter() - t0) / steps
+    s.terminate()
+    s.freeInstance()
+    return wall
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("--steps", type=int, default=1000)
+    p.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "fmu_results.md")
+    args = p.parse_args(argv)
+
+    from fmpy import extract, read_model_description
+
+    from rotorsim.assembly import assemble
+    from rotorsim.fmubuild import build_fmu
+    from rotorsim.scenario import load
+
+    sc = load(SCENARIO)
+    system = assemble(sc.rotor)
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        fmu = build_fmu(SCENARIO, Path(tmp) / "Rotor.fmu")
+        md, unzipped = read_model_description(fmu), extract(fmu)
+        for modes in (6, 0):
+            for name, (drive, profile) in DRIVES.items():
+                steps = args.steps if modes else max(200, args.steps // 4)
+                d = statistics.median(direct(system, sc, modes, drive, profile, steps) for _ in range(args.repeats))
+                f = statistics.median(via_fmu(fmu, unzipped, md, modes, drive, profile, steps) for _ in range(args.repeats))
+                ivp_steps = max(50, steps // 10)
+                s = statistics.median(
+                    direct(system, sc, modes, drive, profile, ivp_steps, "solve_ivp") for _ in range(max(1, args.repeats // 2))
+                )
+                rows.append((modes, name, d, f, s))
+                print(f"r={modes} {name}: direct {d * 1e6:.0f} us, FMU {f * 1e6:.0f} us, solve_ivp {s * 1e6:.0f} us", flush=True)
+    threads = os.environ.get("OPENBLAS_NUM_THREADS", "unset")
+    lines = [
+        "# Rotor FMU: per-step cost and real-time factor (1 ms communication step)",
+        "",
+        f"`python benchmarks/fmu_step.py --repeats {args.repeats} --steps {args.steps}`, OPENBLAS_NUM_THREADS={threads}, "
+        f"{os.cpu_count()} cores, Python {sys.version.split()[0]}; general rotor (8 nodes, 32 DOFs), sensors at nodes 1, 4, 8, "
+        "one force input. Median of the repeats; wall time per 1 ms step.",
+        "",
+        "| model | drive | direct stepper (µs) | FMU via FMPy (µs) | FMU overhead (µs) | real-time factor, FMU | solve_ivp per step (µs) |",
+        "| --- | --- | ---: | ---: | ---: | ---: | ---: |",
+    ]
+    for modes, name, d, f, s in rows:
+        model = f"reduced r = {modes}" if modes else "full"
+        lines.append(f"| {model} | {name} | {d * 1e6:.0f} | {f * 1e6:.0f} | {(f - d) * 1e6:.0f} | {H / f:.1f}× | {s * 1e6:.0f} |")
+    lines += [
+        "",
+        "Direct = `RotorStepper.step` + `outputs()`; FMU = setReal of the inputs, doStep, getReal of the 12 outputs through "
+        'FMPy and pythonfmu; solve_ivp = the previous per-step `solve_ivp` path (`method="solve_ivp"`, rtol 1e-8). '
+        "Constant speed uses the cached exact transition; ramp and torque use 4th-order Magnus sub-steps "
+        "(0.5 ms reduced, 0.25 ms full).",
+    ]
+    args.out.write_text("\n".join(lines) + "\n")
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
