@@ -126,3 +126,20 @@ def test_sigkill_leaves_a_readable_prefix(tmp_path):
     assert rep.returncode == 0, rep.stderr
     info = json.loads(rep.stdout)
     assert not info["complete"] and info["samples"] > 100 and info["problems"]
+
+
+def test_progress_bar_on_long_runs(tmp_path):
+    """Runs longer than a second show a progress bar on stderr (forced on without a terminal)."""
+    import os as _os
+
+    env = dict(_os.environ, ROTORSIM_PROGRESS="1")
+    proc = subprocess.run(
+        [sys.executable, "-m", "rotorsim.cli", "simulate", str(short_scenario(tmp_path, duration=1.5)), "--json"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=env,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "%" in proc.stderr and "rpm" in proc.stderr and "[#" in proc.stderr
+    assert json.loads(proc.stdout)["status"] == "ok"
