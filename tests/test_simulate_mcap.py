@@ -6,6 +6,7 @@ Faults: SIGTERM and SIGKILL of a running ``rotorsim simulate --out`` leave a rea
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -64,7 +65,9 @@ def test_library_round_trip_is_exact(tmp_path):
 
 def short_scenario(tmp_path, duration=3.0, rate=2000.0):
     text = RUNUP.read_text().replace("duration = 2.0              # s: 10000 rpm/s", f"duration = {duration}")
-    text = text.replace("sample_rate = 2000.0        # Hz", f"sample_rate = {rate}").replace("modes = 10 ", "modes = 0 ")
+    text = text.replace("sample_rate = 2000.0        # Hz", f"sample_rate = {rate}")
+    text = re.sub(r"^modes = \d+ ", "modes = 0 ", text, count=1, flags=re.M)  # the full model: a run of seconds
+    assert "modes = 0 " in text
     path = tmp_path / "long.toml"
     path.write_text(text)
     return path
