@@ -100,13 +100,29 @@ class _Coordinates:
     """The integrated coordinates: the full q, or ξ of a modal basis φ (q ≈ φ ξ + static correction)."""
 
     def __init__(self, system: System, basis: np.ndarray | None, speed: float):
+        import scipy.sparse.linalg
+
+        from .analysis._sparse import sparse_matrices, use_sparse
+
         self.system, self.basis, self.speed = system, basis, speed
         s = system
         P = np.eye(s.ndof) if basis is None else basis
         self.P = P
-        pr = lambda A: P.T @ A @ P  # noqa: E731
-        self.M, self.C, self.G, self.K, self.D, self.N, self.H = (pr(getattr(s, k)) for k in "MCGKDNH")
-        self.loads = np.column_stack([P.T @ s.U, P.T @ s.V, P.T @ s.L_Y, P.T @ s.L_Z])
+        loads_full = np.column_stack([s.U, s.V, s.L_Y, s.L_Z])
+        # Large models project and solve with the sparse (banded) FE matrices: O(n r) per basis
+        # instead of O(n² r) products and an O(n³) solve.  The full model needs no projection.
+        large = basis is not None and use_sparse(s)
+        if basis is None:
+            self.M, self.C, self.G, self.K, self.D, self.N, self.H = (getattr(s, k).copy() for k in "MCGKDNH")
+            self.loads = loads_full
+        elif large:
+            S = sparse_matrices(s)
+            self.M, self.C, self.G, self.K, self.D, self.N, self.H = (P.T @ (getattr(S, k) @ P) for k in "MCGKDNH")
+            self.loads = P.T @ loads_full
+        else:
+            pr = lambda A: P.T @ A @ P  # noqa: E731
+            self.M, self.C, self.G, self.K, self.D, self.N, self.H = (pr(getattr(s, k)) for k in "MCGKDNH")
+            self.loads = np.column_stack([P.T @ s.U, P.T @ s.V, P.T @ s.L_Y, P.T @ s.L_Z])
         n = P.shape[1]
         self.n = n
         Mi = np.linalg.inv(self.M)
@@ -116,10 +132,15 @@ class _Coordinates:
         # Static correction of the truncated modes: F_res = K_Ω⁻¹ − φ (φᵀ K_Ω φ)⁻¹ φᵀ at the basis speed.
         if basis is None:
             self.residual = None
+        elif large:
+            S = sparse_matrices(s)
+            K_full = (S.K + speed * S.D - speed**2 * S.N).tocsc()
+            K_red = basis.T @ (K_full @ basis)
+            static = scipy.sparse.linalg.splu(K_full).solve(loads_full)
+            self.residual = static - basis @ np.linalg.solve(K_red, basis.T @ loads_full)
         else:
             K_full = s.stiffness(speed)
             K_red = basis.T @ K_full @ basis
-            loads_full = np.column_stack([s.U, s.V, s.L_Y, s.L_Z])
             self.residual = np.linalg.solve(K_full, loads_full) - basis @ np.linalg.solve(K_red, basis.T @ loads_full)
 
     def stiffness(self, speed: float, accel: float) -> np.ndarray:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..system import System
-from .modal import undamped_whirl
+from .modal import lowest_undamped_whirl, undamped_whirl
 
 
 def critical_speeds(system: System) -> np.ndarray:
@@ -18,3 +18,13 @@ def critical_speeds(system: System) -> np.ndarray:
     left out.  This is Eq. (30) at whirl ratio σ = 0.
     """
     return undamped_whirl(system, 0.0)
+
+
+def lowest_critical_speeds(system: System, count: int, *, method: str = "auto") -> np.ndarray:
+    """The ``count`` lowest of :func:`critical_speeds` (rad/s, ascending), Eq. (41).
+
+    For a large model this solves for the lowest speeds only (sparse Lanczos, see
+    :func:`rotorsim.analysis.modal.lowest_undamped_whirl`) instead of the whole dense
+    generalised eigenvalue problem; ``method`` "auto", "dense" or "sparse".
+    """
+    return lowest_undamped_whirl(system, 0.0, count, method=method)

@@ -5,8 +5,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.sparse.linalg
 
 from ..system import System
+from ._sparse import sparse_matrices, use_sparse
 
 STANDARD_GRAVITY = (-9.80665, 0.0)
 
@@ -69,8 +71,32 @@ def _physical(system: System, q: np.ndarray) -> np.ndarray:
     return q if system.basis is None else system.basis @ q
 
 
+def _sparse_solvers(system: System):
+    """Sparse-LU versions of :func:`unbalance_response` and :func:`gravity_response` (large models)."""
+    S = sparse_matrices(system)
+
+    def unbalance(speed):
+        K = (S.K + speed * S.D - speed**2 * S.N).tocsc()
+        return scipy.sparse.linalg.splu(K).solve(speed**2 * system.U)
+
+    def gravity_(speed, gravity):
+        Qc = system.gravity_load(0.0, gravity)
+        Qs = system.gravity_load(0.5 * np.pi, gravity)
+        A = S.K + speed * S.D - speed**2 * S.N - speed**2 * S.M - 1j * speed * (S.C + speed * S.G)
+        if system.has_loss:
+            A = A - 1j * S.K_loss
+        qc = scipy.sparse.linalg.splu(A.tocsc()).solve(Qc + 1j * Qs)
+        return qc.real, qc.imag
+
+    return unbalance, gravity_
+
+
 def response_sweep(system: System, speeds, nodes=None, gravity=STANDARD_GRAVITY) -> NodeResponse:
     """Unbalance (Eq. 36) and gravity (Eq. 39) response at ``speeds`` (rad/s), by node, both frames.
+
+    Small models solve with LAPACK; from :data:`rotorsim.analysis._sparse.SPARSE_MIN_DOF`
+    DOFs on, with a sparse LU of the banded FE matrices (O(n) per speed instead of
+    O(n³)).  With ``gravity`` (0, 0) the gravity columns are zero and not solved for.
 
     Notes
     -----
@@ -85,11 +111,22 @@ def response_sweep(system: System, speeds, nodes=None, gravity=STANDARD_GRAVITY)
     idx = np.array([system.station_fe_node[k - 1] for k in nodes])
     iy, iz = 2 * idx, 2 * n_fe + 2 * idx
     out = {k: np.zeros((len(speeds), len(nodes))) for k in ("ub", "ph", "sy", "sz", "g2", "ry", "rz")}
+    if use_sparse(system):
+        system.require_isotropic("unbalance response (Eq. 36)")
+        unbalance, gravity_ = _sparse_solvers(system)
+    else:
+        unbalance, gravity_ = (
+            (lambda speed: unbalance_response(system, speed)),
+            (lambda speed, g: gravity_response(system, speed, g)),
+        )
+    weightless = not any(gravity)
     for i, speed in enumerate(speeds):
-        qm = _physical(system, unbalance_response(system, speed))
+        qm = _physical(system, unbalance(speed))
         p = qm[iy] + 1j * qm[iz]
         out["ub"][i], out["ph"][i] = np.abs(p), np.angle(p)
-        qc, qs = gravity_response(system, speed, gravity)
+        if weightless:  # zero load, zero response: the columns stay 0
+            continue
+        qc, qs = gravity_(speed, gravity)
         qc, qs = _physical(system, qc), _physical(system, qs)
         A, B = qc[iy] + 1j * qc[iz], qs[iy] + 1j * qs[iz]
         sag = 0.5 * (A + 1j * B)

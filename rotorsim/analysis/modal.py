@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
+import scipy.sparse.linalg
 from scipy.optimize import linear_sum_assignment
 
 from ..system import System
+from ._sparse import sparse_matrices, start_vector, symmetric_factor, symmetric_negative_pivots, use_sparse
 
 
 @dataclass(frozen=True)
@@ -119,6 +122,11 @@ def whirl(system: System, speed: float, *, min_ratio: float = 1e-9, include_real
     """
     system.require_isotropic("whirl speed analysis")
     lam, q = state_eigenvalues(system, speed)
+    return _modes(system, speed, lam, q, min_ratio, include_real)
+
+
+def _modes(system: System, speed: float, lam: np.ndarray, q: np.ndarray, min_ratio: float, include_real: bool) -> Modes:
+    """Modes from eigenpairs of Eq. (27): one per conjugate pair, ascending in ω_r (see :func:`whirl`)."""
     keep = lam.imag > min_ratio * np.abs(lam) + 1e-12  # real roots are not whirl modes
     if include_real:
         keep |= np.abs(lam.imag) <= min_ratio * np.abs(lam) + 1e-12
@@ -129,6 +137,120 @@ def whirl(system: System, speed: float, *, min_ratio: float = 1e-9, include_real
     lam, q = lam[order], q[:, order]
     q = q / np.linalg.norm(q, axis=0)
     return Modes(float(speed), lam, q, _relative_direction(system, q))
+
+
+def _first(modes: Modes, count: int) -> Modes:
+    return Modes(modes.speed, modes.eigenvalues[:count], modes.shapes[:, :count], modes.forward_relative[:count])
+
+
+#: Shift of the shift-invert iteration (1/s): the eigenvalues nearest it are found first.
+#: Not 0, where the state matrix is singular for a free rotor and at every critical speed.
+_SHIFT = -1.0
+#: Relative residual at which ARPACK stops: the operator is applied through a sparse LU whose
+#: round-off (the FE matrices span ~12 decades) keeps residuals from reaching machine precision.
+_ARPACK_TOL = 1e-12
+
+
+def lowest_modes(
+    system: System,
+    speed: float,
+    count: int,
+    *,
+    min_ratio: float = 1e-9,
+    include_real: bool = False,
+    method: str = "auto",
+) -> Modes:
+    """The ``count`` lowest damped modes (ascending ω_r) at spin speed Ω (rad/s).
+
+    The same modes as the first ``count`` of :func:`whirl` (same arguments), found
+    without the dense eigenvalue problem of the whole state matrix for a large model.
+
+    Parameters
+    ----------
+    count : int
+        Number of modes wanted (fewer come back if the model has fewer).
+    method : {"auto", "dense", "sparse"}
+        "dense": :func:`whirl`, then the first ``count``; "sparse": shift-invert Arnoldi
+        (ARPACK) on the sparse matrices; "auto": sparse from
+        :data:`rotorsim.analysis._sparse.SPARSE_MIN_DOF` DOFs on.
+
+    Notes
+    -----
+    Eqs. (26)-(29).  The sparse path factors the quadratic pencil
+    K_Ω + σ(C + ΩG) + σ² M once (sparse LU, O(n) for the banded FE matrices) and
+    iterates with (A − σI)⁻¹, which needs one solve per step; it finds the
+    eigenvalues nearest σ ≈ 0 and widens the search until every mode up to the
+    ``count``-th lies well inside the radius searched.  Overdamped roots far out on
+    the real axis (|λ| beyond that radius) are therefore not among its real roots
+    (``include_real``), unlike the dense path.
+    """
+    system.require_isotropic("whirl speed analysis")
+    count = int(count)
+    if count < 1:
+        raise ValueError(f"count must be >= 1, got {count}")
+    if not use_sparse(system, method) or 2 * count + 12 >= system.ndof:
+        return _first(whirl(system, speed, min_ratio=min_ratio, include_real=include_real), count)
+    lam, q = _lowest_state_eigenpairs(system, speed, count, min_ratio, include_real)
+    if lam is None:  # the search would need most of the spectrum: dense is cheaper
+        return _first(whirl(system, speed, min_ratio=min_ratio, include_real=include_real), count)
+    return _first(_modes(system, speed, lam, q, min_ratio, include_real), count)
+
+
+def _lowest_state_eigenpairs(system: System, speed: float, count: int, min_ratio: float, include_real: bool):
+    """Eigenpairs of Eq. (27) nearest the shift, enough of them to hold the ``count`` lowest modes."""
+    n = system.ndof
+    S = sparse_matrices(system)
+    damping = (S.C + speed * S.G).tocsc()
+    stiffness = (S.K + speed * S.D - speed**2 * S.N).tocsc()
+    dtype = float
+    if system.has_loss:
+        stiffness = (stiffness + 1j * S.K_loss).tocsc()
+        dtype = complex
+    sigma = _SHIFT
+    # (A − σI) h = y with h = (v, q):  (K_Ω + σ C_Ω + σ² M) q = −M y₁ − (C_Ω + σ M) y₂,  v = y₂ + σ q.
+    lu = scipy.sparse.linalg.splu((stiffness + sigma * damping + sigma**2 * S.M).tocsc())
+    shifted_damping = (damping + sigma * S.M).tocsr()
+    mass = S.M.tocsr()
+    # The iteration runs on (v/ω_s, q) with ω_s ≈ the lowest natural frequency (Rayleigh quotient of
+    # the static shape), so that both halves of the wanted vectors have similar size; with (v, q)
+    # the higher modes come out only to ~1e-7.
+    x = lu.solve(np.asarray(mass @ np.ones(n), dtype=lu.U.dtype))
+    scale = math.sqrt(abs(np.vdot(x, stiffness @ x)) / max(abs(np.vdot(x, mass @ x)), 1e-300))
+    scale = max(scale, abs(speed), 1.0)
+
+    def solve(y):
+        y1, y2 = y[:n] * scale, y[n:]
+        q = lu.solve(np.asarray(-(mass @ y1) - shifted_damping @ y2, dtype=lu.U.dtype))
+        return np.concatenate([(y2 + sigma * q) / scale, q])
+
+    op = scipy.sparse.linalg.LinearOperator((2 * n, 2 * n), matvec=solve, dtype=np.result_type(dtype, lu.U.dtype))
+    k = 2 * count + 12
+    while True:
+        for _attempt in range(3):
+            try:
+                nu, vec = scipy.sparse.linalg.eigs(
+                    op, k=k, which="LM", v0=start_vector(2 * n), ncv=min(2 * n - 1, max(2 * k + 1, 40)), tol=_ARPACK_TOL
+                )
+                break
+            except scipy.sparse.linalg.ArpackNoConvergence:
+                # Stopped short of the tolerance: another subspace size usually converges;
+                # after three tries the dense path answers.
+                k += 1
+        else:
+            return None, None
+        lam = sigma + 1.0 / nu
+        radius = float(np.max(np.abs(lam - sigma)))  # every eigenvalue nearer σ than this is among lam
+        is_mode = lam.imag > min_ratio * np.abs(lam) + 1e-12
+        if include_real:
+            is_mode |= np.abs(lam.imag) <= min_ratio * np.abs(lam) + 1e-12
+        w = np.sort(np.where(is_mode, np.abs(lam.imag), np.inf))
+        # Complete when the count-th mode sits well inside the searched radius (lightly damped
+        # modes have |λ| ≈ ω_r).
+        if w.size >= count and np.isfinite(w[count - 1]) and 1.25 * w[count - 1] < radius:
+            return lam, vec[n:]
+        if 2 * k > n:
+            return None, None
+        k *= 2
 
 
 def _stationary_components(system: System, modes: Modes):
@@ -174,7 +296,7 @@ def campbell(system: System, speeds: np.ndarray, n_modes: int = 8) -> dict:
     def candidates(speed):
         # Real roots (ω_r = 0: divergence between a pair of critical speeds) are kept: the
         # branch then sits at exactly Ω in S, and tracking does not lose it.
-        modes = whirl(system, speed, include_real=True)
+        modes = lowest_modes(system, speed, n_modes + 6, include_real=True)
         m = min(n_modes + 6, modes.eigenvalues.size)
         (fp, sp), (fm, sm) = _stationary_components(system, modes)
         return modes, m, fp[:m], sp[:, :m], fm[:m], sm[:, :m]
@@ -234,3 +356,76 @@ def undamped_whirl(system: System, whirl_ratio: float) -> np.ndarray:
     scale = np.abs(mu).max() if mu.size else 1.0
     mu = mu[(np.abs(mu.imag) <= 1e-8 * scale) & (mu.real > 0)].real
     return np.sort(np.sqrt(mu))
+
+
+def lowest_undamped_whirl(system: System, whirl_ratio: float, count: int, *, method: str = "auto") -> np.ndarray:
+    """The ``count`` lowest spin speeds (rad/s, ascending) of :func:`undamped_whirl` at whirl ratio σ.
+
+    The same speeds as the first ``count`` of :func:`undamped_whirl`, without the dense
+    generalised eigenvalue problem for a large model.
+
+    Parameters
+    ----------
+    whirl_ratio : float
+        σ = ω_r / Ω (Eq. 30); 0 gives the major critical speeds (Eq. 41).
+    count : int
+        Number of speeds wanted (fewer come back if there are fewer).
+    method : {"auto", "dense", "sparse"}
+        As in :func:`lowest_modes`.
+
+    Notes
+    -----
+    Eq. (30) as B q = ν K q with B = σ² M − jσ G + N Hermitian and ν = 1/Ω²: when K is
+    symmetric positive definite (a supported rotor without circulatory terms) the lowest
+    speeds are the largest ν, which Lanczos (ARPACK) finds with one sparse
+    factorisation of K.  Other models (hysteresis as printed, cross-coupled bearings, a
+    free rotor) take the dense path.
+    """
+    system.require_isotropic("undamped whirl analysis (Eq. 30)")
+    count = int(count)
+    if count < 1:
+        raise ValueError(f"count must be >= 1, got {count}")
+    if use_sparse(system, method) and count + 12 < system.ndof:
+        speeds = _lowest_undamped_sparse(system, float(whirl_ratio), count)
+        if speeds is not None:
+            return speeds
+    return undamped_whirl(system, whirl_ratio)[:count]
+
+
+def _lowest_undamped_sparse(system: System, s: float, count: int):
+    S = sparse_matrices(system)
+    K = S.K
+    if abs(K - K.T).max() > 1e-12 * abs(K).max():
+        return None  # circulatory stiffness: not a Hermitian-definite problem
+    lu = symmetric_factor(K)
+    if lu is None or symmetric_negative_pivots(lu) != 0:
+        return None  # K singular or indefinite (a free rotor)
+    B = (s**2 * S.M + S.N + (-1j * s) * S.G) if s else S.N
+    n = K.shape[0]
+    dtype = np.result_type(B.dtype, float)
+    if not np.issubdtype(dtype, np.complexfloating):
+        solve = lu.solve
+    else:  # the real factor of K applied to a complex vector
+
+        def solve(x):
+            return lu.solve(np.ascontiguousarray(x.real)) + 1j * lu.solve(np.ascontiguousarray(x.imag))
+
+    k_inverse = scipy.sparse.linalg.LinearOperator((n, n), matvec=solve, dtype=dtype)
+    k = min(count + 12, n - 2)
+    # The k algebraically largest ν = 1/Ω² of B q = ν K q: the wanted speeds are the positive ones.
+    try:
+        nu = scipy.sparse.linalg.eigsh(
+            B.tocsc(),
+            k=k,
+            M=K.tocsc(),
+            Minv=k_inverse,
+            which="LA",
+            v0=start_vector(n).astype(dtype),
+            tol=_ARPACK_TOL,
+            return_eigenvectors=False,
+        )
+    except scipy.sparse.linalg.ArpackNoConvergence:
+        return None
+    nu = np.sort(np.asarray(nu).real)[::-1]
+    positive = nu[nu > 0]
+    return np.sort(1.0 / np.sqrt(positive[:count]))
