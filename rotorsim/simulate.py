@@ -34,7 +34,7 @@ from .results import NodeMotion, SimulationResult
 from .system import System, to_stationary
 
 STANDARD_GRAVITY = (-9.80665, 0.0)
-METHODS = ("DOP853", "RK45", "RK23", "Radau", "BDF", "LSODA")
+METHODS = ("auto", "exact", "DOP853", "RK45", "RK23", "Radau", "BDF", "LSODA")
 
 
 class SimulationError(RuntimeError):
@@ -70,8 +70,14 @@ class SolverSettings:
     Parameters
     ----------
     method : str
-        A ``solve_ivp`` method; DOP853 (explicit, 8th order) suits the reduced model
-        and the undamped/lightly damped full model at moderate stiffness.
+        "auto" (default): stretches at constant speed (isotropic bearings, constant
+        forces) take the exact state transition, x_{k+1} = Φ x_k + forcing, with Φ =
+        expm(A h) of the rotating-frame system augmented by the 1× oscillator of the
+        stationary loads; the rest is integrated by ``solve_ivp`` with DOP853. "exact" is
+        the same; any ``solve_ivp`` method name forces that method throughout.  For the
+        full model of a run-up from rest or sag, Radau with the analytic Jacobian is
+        about twice as fast as DOP853 (benchmarks/runup.md), but much slower when every
+        mode rings (a start from rest), so it is not the default.
     rtol : float
         Relative tolerance.
     atol : float or None
@@ -82,7 +88,7 @@ class SolverSettings:
         log writes (s).
     """
 
-    method: str = "DOP853"
+    method: str = "auto"
     rtol: float = 1e-8
     atol: float | None = None
     segment: float = 0.1
@@ -207,6 +213,44 @@ class Simulator:
         ]
         self.coords: _Coordinates | None = None
         self.rhs_calls = 0
+        #: The solve_ivp method used where the coefficients vary (see SolverSettings.method).
+        self.ivp_method = solver.method if solver.method not in ("auto", "exact") else "DOP853"
+        self._exact = None  # the exact propagator of the current coordinates, built on demand
+
+    def exact_allowed(self) -> bool:
+        """Whether constant-speed stretches may take the exact transition."""
+        return self.solver.method in ("auto", "exact") and not self._aniso and all(f.function is None for f in self.loads.forces)
+
+    def propagate_exact(self, x: np.ndarray, kinematics, times: np.ndarray) -> np.ndarray:
+        """States at ``times`` (first = the current time) by the exact transition at constant speed.
+
+        Notes
+        -----
+        With Ω̇ = 0 and isotropic bearings, Eq. (25) has constant coefficients in R and its loads
+        are constant (unbalance) or 1× (gravity and stationary forces resolved in R), so the
+        augmented state (x, 1, cos, sin) evolves by one matrix exponential per step length.
+        """
+        from .stepper import _ExactPropagator
+
+        c = self.coords
+        if self._exact is None or self._exact.c is not c:
+            self._exact = _ExactPropagator(self, c, tuple(f.node for f in self.loads.forces))
+        gy, gz = self.loads.gravity
+        gc = [gy, gz]
+        gs = [gz, -gy]
+        for f in self.loads.forces:
+            gc += [f.fy, f.fz]
+            gs += [f.fz, -f.fy]
+        gc, gs = np.array(gc), np.array(gs)
+        out = np.empty((len(times), x.size))
+        out[0] = x
+        speed = kinematics.state(float(times[0]))[0]
+        for k in range(1, len(times)):
+            h = round(float(times[k] - times[k - 1]), 12)
+            angle = kinematics.state(float(times[k - 1]))[2]
+            x = self._exact.step_constant(x, speed, angle, h, self.unbalance_factor, gc, gs) if h > 0 else x
+            out[k] = x
+        return out
 
     # -- coordinates ------------------------------------------------------------------------
     def _coords_for(self, speed: float) -> _Coordinates:
@@ -337,9 +381,9 @@ class Simulator:
             return f(t, x)
 
         kwargs = {}
-        if self.solver.method in ("Radau", "BDF", "LSODA") and not isinstance(kinematics, TorqueDrive):
+        if self.ivp_method in ("Radau", "BDF", "LSODA") and not isinstance(kinematics, TorqueDrive):
             kwargs["jac"] = self._jacobian(c, kinematics)
-        sol = solve_ivp(fc, (t0, t1), x0, method=self.solver.method, t_eval=t_eval, rtol=self.solver.rtol, atol=atol, **kwargs)
+        sol = solve_ivp(fc, (t0, t1), x0, method=self.ivp_method, t_eval=t_eval, rtol=self.solver.rtol, atol=atol, **kwargs)
         self.rhs_calls += counter[0]
         return sol
 
@@ -491,19 +535,30 @@ def simulate(
         te = t_eval[(t_eval >= t - 1e-12) & ((t_eval <= t1 + 1e-12) if last else (t_eval < t1 - 1e-12))]
         te = np.clip(te, t, t1)
         grid = te if te.size and te[-1] == t1 else np.append(te, t1)
-        try:
-            sol = sim.advance(t, t1, x, kinematics, t_eval=grid, atol=atol)
-        except (ValueError, np.linalg.LinAlgError, FloatingPointError) as exc:
-            status, message = "failed", f"solver error at t = {t:.6g} s: {exc}"
-            break
-        if not sol.success:
-            sp = kinematics.state(t)[0] if not torque else x[2 * c.n + 1]
-            status = "failed"
-            message = f"solver failed at t = {sol.t[-1]:.6g} s, speed {sp * 30 / math.pi:.1f} rpm: {sol.message}"
-            break
-        x = sol.y[:, -1]
-        k = te.size
-        block = rec.block(c, sol.t[:k], sol.y[:, :k].T, kinematics, torque)
+        if not torque and sim.exact_allowed() and _constant_speed(kinematics, t, t1):
+            times = grid if grid[0] == t else np.concatenate([[t], grid])
+            states = sim.propagate_exact(x, kinematics, times)
+            if not np.all(np.isfinite(states)):
+                status, message = "failed", f"the exact transition overflowed between t = {t:.6g} and {t1:.6g} s"
+                break
+            states = states if grid[0] == t else states[1:]
+            x = states[-1]
+            k = te.size
+            block = rec.block(c, grid[:k], states[:k], kinematics, torque)
+        else:
+            try:
+                sol = sim.advance(t, t1, x, kinematics, t_eval=grid, atol=atol)
+            except (ValueError, np.linalg.LinAlgError, FloatingPointError) as exc:
+                status, message = "failed", f"solver error at t = {t:.6g} s: {exc}"
+                break
+            if not sol.success:
+                sp = kinematics.state(t)[0] if not torque else x[2 * c.n + 1]
+                status = "failed"
+                message = f"solver failed at t = {sol.t[-1]:.6g} s, speed {sp * 30 / math.pi:.1f} rpm: {sol.message}"
+                break
+            x = sol.y[:, -1]
+            k = te.size
+            block = rec.block(c, sol.t[:k], sol.y[:, :k].T, kinematics, torque)
         # Amplitude limit
         if block.samples:
             radius = block.stationary.radius()
@@ -528,8 +583,21 @@ def simulate(
         if progress is not None:
             progress(Progress(t, duration, float(block.speed[-1]) if block.samples else 0.0, time.perf_counter() - t_start_wall))
     result = _concat(blocks, nodes, system)
-    info = {"rhs_calls": sim.rhs_calls, "wall_s": time.perf_counter() - t_start_wall, "modes": modes, "method": solver.method}
+    info = {
+        "rhs_calls": sim.rhs_calls,
+        "wall_s": time.perf_counter() - t_start_wall,
+        "modes": modes,
+        "method": solver.method,
+        "ivp_method": sim.ivp_method,
+    }
     return SimulationResult(**{**result.__dict__, "status": status, "message": message, "info": info})
+
+
+def _constant_speed(kinematics: SpeedTable, t0: float, t1: float) -> bool:
+    """True if the piecewise-linear speed is the same at t0, t1 and every breakpoint between."""
+    speed = kinematics.state(t0)[0]
+    points = [t1] + [tk for tk in kinematics.times if t0 < tk < t1]
+    return all(kinematics.state(tk)[0] == speed for tk in points) and kinematics.state(t0)[1] == 0.0
 
 
 def _spin_velocity(q: np.ndarray, half: int) -> np.ndarray:

@@ -24,13 +24,13 @@ from rotorsim.analysis.stability import growth_rate
 from rotorsim.assembly import assemble
 from rotorsim.model import Bearing
 from rotorsim.profiles import SpeedTable, TorqueDrive
-from rotorsim.simulate import Loads, Simulator, SolverSettings, simulate
+from rotorsim.simulate import Force, Loads, Simulator, SolverSettings, simulate
 
 from . import stationary_model as sm
 from .conftest import RPM
 from .test_invariants import axisymmetric_rotor
 
-TIGHT = SolverSettings(rtol=1e-10)
+TIGHT = SolverSettings(method="DOP853", rtol=1e-10)
 
 
 def damped_uniform(scenario, c=1e4):
@@ -38,10 +38,12 @@ def damped_uniform(scenario, c=1e4):
     return assemble(dataclasses.replace(rotor, bearings=tuple(Bearing.isotropic(b.node, b.kyy, c) for b in rotor.bearings)))
 
 
-def test_converges_to_harmonic_balance(uniform_scenario):
+@pytest.mark.parametrize("method", ["auto", "DOP853"])  # exact transition, and solve_ivp
+def test_converges_to_harmonic_balance(uniform_scenario, method):
     system = damped_uniform(uniform_scenario)
     speed = 2267.2 / RPM
-    res = simulate(system, SpeedTable.constant(speed), 1.2, sample_rate=4000, initial="sag", solver=SolverSettings(rtol=1e-9))
+    solver = SolverSettings(method=method, rtol=1e-9)
+    res = simulate(system, SpeedTable.constant(speed), 1.2, sample_rate=4000, initial="sag", solver=solver)
     qm = unbalance_response(system, speed)  # zero here: no eccentricity
     qc, qs = gravity_response(system, speed)
     last = res.t > 1.0
@@ -57,12 +59,14 @@ def test_converges_to_harmonic_balance(uniform_scenario):
         np.testing.assert_allclose(res.rotating.z[last, k], Z, atol=1e-6 * scale)
 
 
-def test_unbalance_is_static_in_rotating_frame(general_scenario):
+@pytest.mark.parametrize("method", ["auto", "DOP853"])
+def test_unbalance_is_static_in_rotating_frame(general_scenario, method):
     rotor = general_scenario.rotor
     disks = (dataclasses.replace(rotor.disks[0], eccentricity=(1e-5, 0.0)), rotor.disks[1])
     system = assemble(dataclasses.replace(rotor, disks=disks))
     speed = 9000 / RPM
-    res = simulate(system, SpeedTable.constant(speed), 0.05, loads=Loads(gravity=(0.0, 0.0)), solver=TIGHT)
+    solver = SolverSettings(method=method, rtol=1e-10)
+    res = simulate(system, SpeedTable.constant(speed), 0.05, loads=Loads(gravity=(0.0, 0.0)), solver=solver)
     qm = unbalance_response(system, speed)
     np.testing.assert_allclose(res.rotating.y[:, 0], qm[0], rtol=1e-7)
     np.testing.assert_allclose(res.rotating.z[:, 0], qm[system.half], rtol=1e-6, atol=1e-9 * abs(qm[0]))
@@ -98,7 +102,8 @@ def test_runup_rotating_equals_stationary(anisotropic):
     # 0 -> 6000 rpm in 0.2 s (30000 rpm/s, through the first critical speeds), then held.
     profile = SpeedTable.ramp(0.0, 6000 / RPM, 6000 / RPM / 0.2)
     t = np.linspace(0, 0.25, 501)
-    res = simulate(system, profile, 0.25, t_eval=t, initial="sag", solver=SolverSettings(rtol=1e-11, atol=1e-16))
+    solver = SolverSettings(method="DOP853", rtol=1e-11, atol=1e-16)
+    res = simulate(system, profile, 0.25, t_eval=t, initial="sag", solver=solver)
     model = sm.build(rotor)
     # Both start from the static sag under gravity alone, at rest.
     q0 = np.linalg.solve(model.K, -9.80665 * model.weight_y)
@@ -123,7 +128,8 @@ def test_jacobi_integral_is_conserved(uniform_system):
     assert np.ptp(E) < 1e-7 * E[0]
 
 
-def test_growth_inside_instability_band(uniform_system):
+@pytest.mark.parametrize("method", ["auto", "DOP853"])
+def test_growth_inside_instability_band(uniform_system, method):
     speed = 0.5 * (4368.09 + 4723.59) / RPM
     rate = growth_rate(uniform_system, speed)
     assert rate > 0
@@ -134,7 +140,7 @@ def test_growth_inside_instability_band(uniform_system):
         sample_rate=2000,
         loads=Loads(gravity=(0.0, 0.0), unbalance=False),
         initial_state=(1e-7 * np.ones(uniform_system.ndof), np.zeros(uniform_system.ndof)),
-        solver=SolverSettings(rtol=1e-8),
+        solver=SolverSettings(method=method, rtol=1e-8),
         amplitude_limit=1.0,
     )
     r = res.rotating.radius()[:, 2]
@@ -177,3 +183,22 @@ def test_speed_table_angle_is_the_integral_of_speed():
     num = np.concatenate([[0.0], np.cumsum(0.5 * (om[1:] + om[:-1]) * np.diff(t))])
     np.testing.assert_allclose(th - th[0], num, atol=1e-4)
     assert math.isclose(prof.state(2.0)[1], -30.0)
+
+
+@pytest.mark.parametrize("modes", [0, 9])
+def test_exact_transition_equals_integration(general_scenario, modes):
+    """The exact transition of constant-speed stretches (method "auto") against a tight DOP853
+    integration of the same run: unbalance, gravity and a stationary force, from rest."""
+    rotor = general_scenario.rotor
+    disks = (dataclasses.replace(rotor.disks[0], eccentricity=(1e-5, 0.0)), rotor.disks[1])
+    system = assemble(dataclasses.replace(rotor, disks=disks))
+    loads = Loads(forces=(Force(4, 100.0, -50.0),))
+    kw = dict(sample_rate=1000, modes=modes, loads=loads, initial="rest")
+    exact = simulate(system, SpeedTable.constant(15000 / RPM), 0.3, solver=SolverSettings(method="auto"), **kw)
+    ref = simulate(system, SpeedTable.constant(15000 / RPM), 0.3, solver=SolverSettings(method="DOP853", rtol=1e-11), **kw)
+    assert exact.info["rhs_calls"] == 0 and ref.info["rhs_calls"] > 0
+    for frame in ("stationary", "rotating"):
+        for k in ("y", "z", "gamma", "beta"):
+            a, b = getattr(getattr(exact, frame), k), getattr(getattr(ref, frame), k)
+            np.testing.assert_allclose(a, b, atol=1e-7 * np.abs(b).max())
+    np.testing.assert_allclose(exact.bearing_fy, ref.bearing_fy, atol=1e-7 * np.abs(ref.bearing_fy).max())

@@ -315,6 +315,11 @@ def campbell(system: System, speeds: np.ndarray, n_modes: int = 8) -> dict:
         scale = max(np.abs(prev_f).max(), 1.0)
         score_p = _mac(prev_shape, sp) - 0.2 * np.minimum(np.abs(prev_f[:, None] - fp[None, :]) / scale, 1.0)
         score_m = _mac(prev_shape, sm) - 0.2 * np.minimum(np.abs(prev_f[:, None] - fm[None, :]) / scale, 1.0)
+        # A component that carries no motion (a purely forward- or backward-relative mode has one)
+        # is round-off, which the MAC would normalise by its own tiny norm: never follow it.
+        energy_p, energy_m = np.sum(np.abs(sp) ** 2, axis=0), np.sum(np.abs(sm) ** 2, axis=0)
+        score_p = np.where((energy_p < 1e-12 * (energy_p + energy_m))[None, :], -1.0, score_p)
+        score_m = np.where((energy_m < 1e-12 * (energy_p + energy_m))[None, :], -1.0, score_m)
         rows, pick = linear_sum_assignment(-np.maximum(score_p, score_m))
         return pick, score_p[rows, pick] >= score_m[rows, pick]
 
