@@ -268,7 +268,8 @@ def render(meta):
         return next(p for p in rows if p["program"] == program and key in p["path"])
 
     stepper_c = path(tr, "rotorsim", "RotorStepper")
-    default_c = path(tr, "rotorsim", "default")
+    default_c = path(tr, "rotorsim", "full model, default method")
+    forced_c = path(tr, "rotorsim", "solve_ivp forced")
     reduced_c = path(tr, "rotorsim", "10 modes")
     consistent = conv.get("one_sided (Lagrange-consistent sign)", {}).get("vs_rotorsim_reference")
     peak_diff = [abs(q["amplitude_m"] / p["amplitude_m"] - 1) for q, p in zip(ross_nm["peaks"], peaks_ref)]
@@ -292,35 +293,21 @@ def render(meta):
         )
     if off:
         w(
-            f"- **Campbell tracking fault (rotorsim).** At {', '.join(f'{v:.0f}' for v in off)} rpm `campbell` follows two "
-            "nearby rotating-frame modes, one purely forward- and one purely backward-relative, into their empty "
-            "stationary components (Ω − ω_r of the forward-relative one, Ω + ω_r of the other): `_mac` divides the "
-            "round-off of a component that carries no motion by its own tiny norm, so a null component can score a MAC "
-            f"near 1. The modes themselves agree with ROSS to {fmt_e(ag['per_speed_modes_max_relative_difference'])}; "
-            "excluding components with no share of the motion from the match fixes the branch (checked, not applied "
-            "here: it changes `campbell`'s results)."
+            f"- **Campbell tracking (rotorsim).** At {', '.join(f'{v:.0f}' for v in off)} rpm the tracked branches differ "
+            "from ROSS's sorted ones by more than 1e-6 rpm: look at the two branches there before trusting either."
         )
     w(
         f"- **Time response at constant speed.** ROSS's `lsim` is exact for a piecewise-linear force, so its "
         f"{fmt_e(ross_lsim['error'])} error is the first-order hold of the 333 Hz force at 1e-5 s; its Newmark starts with an "
         "inconsistent acceleration (F(0) ≠ 0 at rest) and is "
-        f"{100 * path(tr, 'ROSS', 'newmark')['error']:.0f} % off. rotorsim's `RotorStepper` applies the exact transition "
-        "once per 1 ms sample (the floor's method, plus per-step Python bookkeeping): "
-        f"{ross_lsim['cpu_median_s'] / stepper_c['cpu_median_s']:.0f}× faster than `lsim`, error {fmt_e(stepper_c['error'])}. "
-        f"`simulate()` with its default solver is **behind ROSS** here ({default_c['cpu_median_s'] / ross_lsim['cpu_median_s']:.1f}× "
-        f"slower): started from rest, every mode up to the highest ({mod['highest_whirl_rpm']:.1e} rpm) rings, and an "
-        f"adaptive explicit integrator must resolve them all ({default_c['rhs_calls']:.1e} right-hand sides for 1 s); Radau "
-        f"is slower still (its error control resolves the same oscillations, with a {2 * vs['model']['ndof']}×"
-        f"{2 * vs['model']['ndof']} LU per step). The reduced model is fast but keeps the truncation error of a start from "
-        f"rest ({100 * reduced_c['error']:.1f} %)."
-    )
-    w(
-        "- **Why `simulate()` is not at the floor, and the fix.** `simulate()` always integrates with `solve_ivp`, also "
-        "where the coefficients are constant. For Ω̇ = 0 stretches with isotropic bearings and constant forces it could take "
-        "the exact transition that `RotorStepper` already implements (`stepper._ExactPropagator`: constant loads, and the "
-        "cos/sin oscillator for gravity), sampled at t_eval directly: the floor's method, exact, and "
-        f"{default_c['cpu_median_s'] / fl['total_cpu_median_s']:.0f}× cheaper than DOP853 here. That change belongs to "
-        "`simulate.py`'s integration loop, outside the files of this benchmark."
+        f"{100 * path(tr, 'ROSS', 'newmark')['error']:.0f} % off. rotorsim's default (`method = \"auto\"`) takes the exact "
+        "state transition on stretches at constant speed (isotropic bearings, constant forces): "
+        f"{ross_lsim['cpu_median_s'] / default_c['cpu_median_s']:.0f}× faster than `lsim`, error {fmt_e(default_c['error'])}, "
+        f"{default_c['cpu_median_s'] / fl['total_cpu_median_s']:.0f}× the floor (the rest is Python bookkeeping per sample "
+        "and the output of every node in both frames). Forcing `solve_ivp` (DOP853) instead costs "
+        f"{forced_c['cpu_median_s']:.1f} s: started from rest every mode up to the highest ({mod['highest_whirl_rpm']:.1e} "
+        f"rpm) rings and must be resolved ({forced_c['rhs_calls']:.1e} right-hand sides for 1 s). The reduced model keeps the "
+        f"truncation error of a start from rest ({100 * reduced_c['error']:.1f} %)."
     )
     w(
         f"- **Run-up.** The two programs differ by {100 * ross_nm['error']:.0f} % of the orbit (worst node) because ROSS's "

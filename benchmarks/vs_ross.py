@@ -382,7 +382,19 @@ def time_response(system, ross, repeats, slow_repeats, radau):
             None,
         ),
         (
-            "simulate(), full model, DOP853 rtol 1e-8 (default solver)",
+            "simulate(), full model, default method (auto: exact transition at constant speed)",
+            _simulate_path(system, kin, 1.0, 0, "auto", 1e-8),
+            repeats,
+            None,
+        ),
+        (
+            "simulate(), 10 modes/plane, default method (auto)",
+            _simulate_path(system, kin, 1.0, 10, "auto", 1e-8),
+            repeats,
+            None,
+        ),
+        (
+            "simulate(), full model, DOP853 rtol 1e-8 (solve_ivp forced)",
             _simulate_path(system, kin, 1.0, 0, "DOP853", 1e-8),
             slow_repeats,
             None,
