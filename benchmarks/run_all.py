@@ -267,7 +267,6 @@ def render(meta):
     def path(rows, program, key):
         return next(p for p in rows if p["program"] == program and key in p["path"])
 
-    stepper_c = path(tr, "rotorsim", "RotorStepper")
     default_c = path(tr, "rotorsim", "full model, default method")
     forced_c = path(tr, "rotorsim", "solve_ivp forced")
     reduced_c = path(tr, "rotorsim", "10 modes")
@@ -300,7 +299,7 @@ def render(meta):
         f"- **Time response at constant speed.** ROSS's `lsim` is exact for a piecewise-linear force, so its "
         f"{fmt_e(ross_lsim['error'])} error is the first-order hold of the 333 Hz force at 1e-5 s; its Newmark starts with an "
         "inconsistent acceleration (F(0) ≠ 0 at rest) and is "
-        f"{100 * path(tr, 'ROSS', 'newmark')['error']:.0f} % off. rotorsim's default (`method = \"auto\"`) takes the exact "
+        f'{100 * path(tr, "ROSS", "newmark")["error"]:.0f} % off. rotorsim\'s default (`method = "auto"`) takes the exact '
         "state transition on stretches at constant speed (isotropic bearings, constant forces): "
         f"{ross_lsim['cpu_median_s'] / default_c['cpu_median_s']:.0f}× faster than `lsim`, error {fmt_e(default_c['error'])}, "
         f"{default_c['cpu_median_s'] / fl['total_cpu_median_s']:.0f}× the floor (the rest is Python bookkeeping per sample "
