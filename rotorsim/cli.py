@@ -221,64 +221,19 @@ def _on_sigterm(signum, frame):
 def cmd_simulate(args) -> None:
     import signal
 
-    from .scenario import run_settings
-    from .simulate import simulate
+    from .runs import run_scenario, run_summary
 
     if hasattr(signal, "SIGTERM"):
         signal.signal(signal.SIGTERM, _on_sigterm)
 
     scenario, system = _load(args.scenario)
-    rs = run_settings(scenario)
-    modes = rs.modes if args.modes is None else args.modes
     bar = _ProgressBar(enabled=not args.quiet and (sys.stderr.isatty() or os.environ.get("ROTORSIM_PROGRESS") == "1"))
-    recorder = None
-    sink = None
-    if args.out:
-        from .mcaplog import RunRecorder, run_metadata
-
-        recorder = RunRecorder(
-            args.out,
-            nodes=tuple(rs.nodes or system.user_nodes),
-            bearing_nodes=tuple(b.node for b in system.bearings),
-            metadata=run_metadata(scenario, rs, modes),
-            scenario_name=os.path.basename(scenario.path),
-            scenario_text=scenario.text,
-        )
-        recorder.__enter__()
-        sink = lambda b: recorder.write_block(  # noqa: E731
-            b.t, b.speed, b.angle, b.acceleration, b.stationary, b.rotating, b.bearing_fy, b.bearing_fz
-        )
     try:
-        result = simulate(
-            system,
-            rs.kinematics,
-            rs.duration,
-            sample_rate=rs.sample_rate,
-            modes=modes,
-            loads=rs.loads,
-            solver=rs.solver,
-            initial=rs.initial,
-            amplitude_limit=rs.amplitude_limit,
-            nodes=rs.nodes,
-            progress=bar,
-            sink=sink,
-        )
-    except BaseException:
+        result = run_scenario(scenario, modes=args.modes, out=args.out, progress=bar, system=system)
+    finally:
         bar.close()
-        if recorder is not None:
-            recorder.__exit__(*sys.exc_info())
-        raise
-    bar.close()
-    summary = {
-        "status": result.status,
-        "samples": result.samples,
-        "t_end_s": float(result.t[-1]) if result.samples else 0.0,
-        "peaks": result.peaks(),
-        "message": result.message,
-    }
-    if recorder is not None:
-        recorder.finish(summary)
-        recorder.__exit__(None, None, None)
+    summary = run_summary(result)
+    if args.out:
         summary["log"] = args.out
     if args.plot:
         from . import plot
@@ -345,9 +300,8 @@ def cmd_demo(args) -> None:
     from .analysis.critical import critical_speeds
     from .analysis.modal import campbell
     from .assembly import assemble
-    from .mcaplog import RunRecorder, run_metadata
+    from .runs import run_scenario
     from .scenario import load, run_settings
-    from .simulate import simulate
 
     t_start = time.perf_counter()
     out = Path(args.out)
@@ -360,31 +314,10 @@ def cmd_demo(args) -> None:
     crit = critical_speeds(system) * RPM
     log = out / "demo-runup.mcap"
     bar = _ProgressBar(enabled=not args.quiet and sys.stderr.isatty())
-    with RunRecorder(
-        log,
-        nodes=rs.nodes,
-        bearing_nodes=tuple(b.node for b in system.bearings),
-        metadata=run_metadata(scenario, rs, rs.modes),
-        scenario_name=scen_path.name,
-        scenario_text=scenario.text,
-    ) as rec:
-        result = simulate(
-            system,
-            rs.kinematics,
-            rs.duration,
-            sample_rate=rs.sample_rate,
-            modes=rs.modes,
-            loads=rs.loads,
-            solver=rs.solver,
-            initial=rs.initial,
-            nodes=rs.nodes,
-            progress=bar,
-            sink=lambda b: rec.write_block(
-                b.t, b.speed, b.angle, b.acceleration, b.stationary, b.rotating, b.bearing_fy, b.bearing_fz
-            ),
-        )
-        rec.finish({"status": result.status, "samples": result.samples, "peaks": result.peaks()})
-    bar.close()
+    try:
+        result = run_scenario(scenario, out=log, progress=bar, system=system)
+    finally:
+        bar.close()
     files_out = {"scenario": str(scen_path), "log": str(log)}
     files_out["runup_plot"] = plot.runup(result, out / "runup.png", critical_rpm=crit, title="Run-up 0-8000 rpm, 1× amplitude")
     camp = campbell(system, np.linspace(0, 10000, 51) / RPM, n_modes=8)
