@@ -105,7 +105,7 @@ class SolverSettings:
 class _Coordinates:
     """The integrated coordinates: the full q, or ξ of a modal basis φ (q ≈ φ ξ + static correction)."""
 
-    def __init__(self, system: System, basis: np.ndarray | None, speed: float):
+    def __init__(self, system: System, basis: np.ndarray | None, speed: float, force_dofs: tuple[int, ...] = ()):
         import scipy.sparse.linalg
 
         from .analysis._sparse import sparse_matrices, use_sparse
@@ -135,7 +135,12 @@ class _Coordinates:
         self.Mi = Mi
         # a = Mi[−K q − Ω D q + Ω² N q − Ω̇ H q − C v − Ω G v + loads·(Ω² u, Ω̇ u, g_Y, g_Z)]
         self.big = np.hstack([Mi @ -self.K, Mi @ -self.D, Mi @ self.N, Mi @ -self.H, Mi @ -self.C, Mi @ -self.G, Mi @ self.loads])
-        # Static correction of the truncated modes: F_res = K_Ω⁻¹ − φ (φᵀ K_Ω φ)⁻¹ φᵀ at the basis speed.
+        # Static correction of the truncated modes: F_res = K_Ω⁻¹ − φ (φᵀ K_Ω φ)⁻¹ φᵀ at the basis speed,
+        # applied to the load columns (U, V, L_Y, L_Z) and to unit loads at the external-force DOFs.
+        if force_dofs:
+            unit = np.zeros((s.ndof, len(force_dofs)))
+            unit[list(force_dofs), range(len(force_dofs))] = 1.0
+            loads_full = np.column_stack([loads_full, unit])
         if basis is None:
             self.residual = None
         elif large:
@@ -261,7 +266,8 @@ class Simulator:
         c = self.coords
         scale = max(abs(c.speed), 1000 * math.pi / 30) if c is not None else 0.0
         if c is None or abs(speed - c.speed) > self.refresh * scale:
-            self.coords = _Coordinates(self.system, modal_basis(self.system, speed, self.modes), speed)
+            force_dofs = tuple(int(d) for dofs in self._force_dofs for d in dofs)
+            self.coords = _Coordinates(self.system, modal_basis(self.system, speed, self.modes), speed, force_dofs)
         return self.coords
 
     # -- right-hand side ------------------------------------------------------------------------
@@ -627,9 +633,15 @@ class _Recorder:
             speed, accel, theta = kinematics.arrays(t) if len(t) else (np.zeros(0),) * 3
         gy, gz = self.loads.gravity
         ub = self.sim.unbalance_factor
-        coeffs = np.column_stack(
-            [ub * speed**2, ub * accel, gy * np.cos(theta) + gz * np.sin(theta), gz * np.cos(theta) - gy * np.sin(theta)]
-        )
+        ct, st = np.cos(theta), np.sin(theta)
+        columns = [ub * speed**2, ub * accel, gy * ct + gz * st, gz * ct - gy * st]
+        for force in self.sim.loads.forces:  # the forces resolved in R, for their static correction
+            if force.function is not None:
+                fy, fz = np.array([force.function(float(ti)) for ti in t], dtype=float).reshape(-1, 2).T
+            else:
+                fy, fz = force.fy, force.fz
+            columns += [ct * fy + st * fz, -st * fy + ct * fz]
+        coeffs = np.column_stack(np.broadcast_arrays(*columns)) if len(t) else np.zeros((0, len(columns)))
         q = c.physical(X[:, :n], coeffs)
         v = c.physical(X[:, n : 2 * n])  # the static correction's rate is not tracked
         h = self.system.half
@@ -638,7 +650,6 @@ class _Recorder:
         sta = NodeMotion(qs[:, self.iy], qs[:, self.iz], qs[:, self.ig], qs[:, self.ib])
         fy = np.zeros((len(t), len(self.bearing_nodes)))
         fz = np.zeros_like(fy)
-        ct, st = np.cos(theta), np.sin(theta)
         for j, (dofs, (Ks, Cs)) in enumerate(zip(self.bearing_dofs, self.bearing_coeffs)):
             Y, Z = q[:, dofs[0]], q[:, dofs[1]]
             dY, dZ = v[:, dofs[0]] - speed * Z, v[:, dofs[1]] + speed * Y  # q̇ + Ω J q in R

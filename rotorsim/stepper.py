@@ -195,13 +195,16 @@ class _OutputMap:
         self.residual = None if c.residual is None else c.residual[rows]
         self.coeffs = [(Ks, Cs) for Ks, Cs in recorder.bearing_coeffs]
 
-    def __call__(self, x: np.ndarray, speed: float, accel: float, angle: float, ub: float, gravity) -> tuple:
+    def __call__(self, x: np.ndarray, speed: float, accel: float, angle: float, ub: float, gravity, forces=()) -> tuple:
         n = self.c.n
         ct, st = math.cos(angle), math.sin(angle)
         q = self.Pq @ x[:n]
         if self.residual is not None:
             gy, gz = gravity
-            q = q + self.residual @ np.array([ub * speed * speed, ub * accel, gy * ct + gz * st, gz * ct - gy * st])
+            coeffs = [ub * speed * speed, ub * accel, gy * ct + gz * st, gz * ct - gy * st]
+            for fy, fz in forces:  # the external forces resolved in R, as in the recorder
+                coeffs += [ct * fy + st * fz, -st * fy + ct * fz]
+            q = q + self.residual @ np.array(coeffs)
         v = self.Pv @ x[n : 2 * n]
         ns = self.ns
         qy, qz = q[:ns], q[ns : 2 * ns]
@@ -577,7 +580,8 @@ class RotorStepper:
         om = self._outmap
         if om is None or om.c is not c:
             om = self._outmap = _OutputMap(c, self.recorder)
-        y, z, fy, fz = om(self.x, self.speed, self.accel, self.angle, self.sim.unbalance_factor, self.loads.gravity)
+        forces = [self._forces[f.node] for f in self.sim.loads.forces]
+        y, z, fy, fz = om(self.x, self.speed, self.accel, self.angle, self.sim.unbalance_factor, self.loads.gravity, forces)
         return {
             "t": self.t,
             "speed": self.speed,

@@ -89,14 +89,30 @@ def test_disk_product_of_inertia_is_a_rotation_of_its_principal_axes(alpha):
     np.testing.assert_allclose(lam1[low], lam0[low], rtol=1e-8, atol=1e-6)
 
 
-def test_constant_stationary_force_gives_static_deflection():
+@pytest.mark.parametrize(
+    "modes",
+    [
+        0,
+        pytest.param(
+            8,
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason="the reduced model's static correction uses the static stiffness in R, K + ΩD − Ω²N; a "
+                "stationary force is 1× in R, whose truncated-mode response needs the 1× dynamic stiffness: "
+                "0.5 % off here (0.8 % without the correction)",
+            ),
+        ),
+    ],
+)
+def test_constant_stationary_force_gives_static_deflection(modes):
     rotor = axisymmetric_rotor()
     rotor = dataclasses.replace(rotor, disks=tuple(dataclasses.replace(d, eccentricity=(0.0, 0.0)) for d in rotor.disks))
     rotor = dataclasses.replace(rotor, bearings=tuple(Bearing.isotropic(b.node, b.kyy, 2e4) for b in rotor.bearings))
     system = assemble(rotor)
     fy, fz = 500.0, -300.0
     loads = Loads(gravity=(0.0, 0.0), forces=(Force(4, function=lambda t: (fy, fz)),))
-    res = simulate(system, SpeedTable.constant(3000 / RPM), 1.0, sample_rate=200, loads=loads, initial="rest")
+    # The reduced model carries the static correction of the truncated modes for the force too.
+    res = simulate(system, SpeedTable.constant(3000 / RPM), 1.0, sample_rate=200, modes=modes, loads=loads, initial="rest")
     model = sm.build(rotor)
     F = np.zeros(model.M.shape[0])
     F[2 * 3], F[2 * rotor.n_nodes + 2 * 3] = fy, fz
