@@ -6,13 +6,28 @@ finite-element nodes, then q_z = (Z_1, B_1, Z_2, B_2, ...).
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
+import scipy.linalg
 
 from .elements.bearing import rotating_coefficients, split_isotropic
 from .elements.disk import disk_mass_load, disk_matrices, disk_unbalance
 from .elements.shaft import shaft_matrices
 from .model import Bearing, ModelError, Rotor
 from .system import System
+
+#: Limit on the eigenvalue spread of K q = λ M q (see :func:`conditioning`) beyond which
+#: :func:`assemble` warns. Measured on 1500 random extreme rotors (lengths 0.1 mm .. 1 m,
+#: radii 2 mm .. 0.1 m, bearings 1e6 .. 1e17 N/m) against the eigenvalues of the same matrices
+#: in 50 digits: the lowest natural frequencies are off by up to about 200 ε·κ, so at most
+#: 2.3e-4 below this limit (tests/test_hardening_numerics.py). The paper's rotors are at 1e5,
+#: the general rotor meshed into 875 elements at 3e9.
+CONDITION_LIMIT = 1e10
+
+
+class IllConditionedWarning(UserWarning):
+    """The assembled matrices are so ill-conditioned that round-off may spoil the results."""
 
 
 def node_dofs(fe_node: int, n_fe_nodes: int) -> np.ndarray:
@@ -34,6 +49,15 @@ def _check(rotor: Rotor) -> None:
         for item in items:
             if not 1 <= item.node <= rotor.n_nodes:
                 raise ModelError(f"{kind} at node {item.node}: nodes are 1 .. {rotor.n_nodes} for this shaft")
+    # A Rotor built in code skips the scenario loader's checks: nan or inf would spread silently.
+    parts = [(f"shaft element {i}", e) for i, e in enumerate(rotor.elements, start=1)]
+    parts += [(f"material {e.material.name!r} of shaft element {i}", e.material) for i, e in enumerate(rotor.elements, start=1)]
+    parts += [(f"disk at node {d.node}", d) for d in rotor.disks] + [(f"bearing at node {b.node}", b) for b in rotor.bearings]
+    for what, part in parts:
+        for name, value in vars(part).items():
+            numbers = value if isinstance(value, tuple) else (value,)
+            if any(isinstance(x, float) and not np.isfinite(x) for x in numbers):
+                raise ModelError(f"{what}: {name} = {value!r}; every coefficient must be finite")
 
 
 def assemble(rotor: Rotor) -> System:
@@ -98,7 +122,7 @@ def assemble(rotor: Rotor) -> System:
 
     if options.hysteresis == "paper":
         K = K + K_hyst
-    return System(
+    system = System(
         M=M,
         C=C,
         G=W.T - W,
@@ -120,6 +144,168 @@ def assemble(rotor: Rotor) -> System:
         polar_inertia=float(np.sum(_polar(rotor))),
         rotor=rotor,
     )
+    _warn_if_ill_conditioned(system)
+    return system
+
+
+def rigid_body_modes(system: System) -> np.ndarray:
+    """The four rigid-body motions of the free shaft, columns (n, 4): translation and tilt in each plane.
+
+    Tilt is about the mean node position, Y = x - x_mean with Γ = ∂Y/∂X = 1 (Z, B alike);
+    the shaft elements store no strain energy in them, so K_shaft times these is zero.
+    """
+    h = system.half
+    x = system.node_x - system.node_x.mean()
+    R = np.zeros((system.ndof, 4))
+    for plane in (0, 1):
+        R[plane * h : (plane + 1) * h : 2, 2 * plane] = 1.0
+        R[plane * h : (plane + 1) * h : 2, 2 * plane + 1] = x
+        R[plane * h + 1 : (plane + 1) * h : 2, 2 * plane + 1] = 1.0
+    return R
+
+
+def free_rigid_body_modes(system: System) -> np.ndarray:
+    """The rigid-body motions that no bearing resists, columns (n, 0 .. 4).
+
+    Four for a rotor on no bearings, two (a tilt about it per plane) on one bearing, none on
+    two or more; found from the bearings' direct stiffnesses, not from the round-off of K.
+    """
+    R = rigid_body_modes(system)
+    G = np.zeros((4, 4))
+    for bearing, dofs in zip(system.bearings, system.bearing_dofs):
+        Rb = R[dofs]  # rows (Y, Z) at the bearing
+        G += Rb.T @ np.diag([abs(bearing.kyy), abs(bearing.kzz)]) @ Rb
+    lam, vec = np.linalg.eigh(G)
+    free = lam <= 1e-12 * max(lam[-1], 0.0)
+    return R @ vec[:, free]
+
+
+#: Half-bandwidth of M and K with the DOFs in node order (Y, Γ, Z, B of node 1, then node 2, ...):
+#: an element couples the eight DOFs of its two nodes, disks and bearings those of one node.
+_BAND = 7
+
+
+def _node_order(system: System) -> np.ndarray:
+    """The permutation from the plane-wise system order to node order."""
+    k = np.arange(system.n_fe_nodes)
+    h = system.half
+    return np.column_stack([2 * k, 2 * k + 1, h + 2 * k, h + 2 * k + 1]).ravel()
+
+
+def _lower_band(A: np.ndarray) -> np.ndarray | None:
+    """LAPACK lower band storage of a symmetric matrix, or None if it is not banded."""
+    if np.any(np.tril(A, -_BAND - 1)):
+        return None
+    n = A.shape[0]
+    ab = np.zeros((_BAND + 1, n))
+    for i in range(min(_BAND + 1, n)):
+        ab[i, : n - i] = np.diagonal(A, -i)
+    return ab
+
+
+def _band_times(ab: np.ndarray, x: np.ndarray) -> np.ndarray:
+    y = ab[0] * x
+    for i in range(1, ab.shape[0]):
+        y[i:] += ab[i, :-i] * x[:-i]
+        y[:-i] += ab[i, :-i] * x[i:]
+    return y
+
+
+def _extreme_eigenvalues(ab_K: np.ndarray, ab_M: np.ndarray, free: np.ndarray, iterations: int = 40) -> tuple[float, float]:
+    """λ_max and the smallest λ of K q = λ M q outside span(free), by power and inverse iteration.
+
+    Both factorizations and all solves are banded, O(n); a LinAlgError means that M (or K + σM)
+    is not positive definite in floating point.
+    """
+    n = ab_M.shape[1]
+    chol_M = scipy.linalg.cholesky_banded(ab_M, lower=True, check_finite=False)
+    x = np.random.default_rng(0).standard_normal(n)
+    for _ in range(iterations):
+        x = scipy.linalg.cho_solve_banded((chol_M, True), _band_times(ab_K, x), check_finite=False)
+        x /= np.linalg.norm(x)
+    lam_max = (x @ _band_times(ab_K, x)) / (x @ _band_times(ab_M, x))
+    # Inverse iteration with a tiny shift (K alone is singular on a rotor without bearings),
+    # kept M-orthogonal to the free rigid-body motions, whose λ = 0 is not ill-conditioning.
+    shift = 1e-13 * abs(lam_max)
+    chol_S = scipy.linalg.cholesky_banded(ab_K + shift * ab_M, lower=True, check_finite=False)
+    MP = np.column_stack([_band_times(ab_M, f) for f in free.T]) if free.size else np.zeros((n, 0))
+    G_inv = np.linalg.pinv(free.T @ MP) if free.size else None
+
+    def deflate(v):
+        return v - free @ (G_inv @ (MP.T @ v)) if free.size else v
+
+    x = deflate(np.random.default_rng(1).standard_normal(n))
+    for _ in range(iterations):
+        x = deflate(scipy.linalg.cho_solve_banded((chol_S, True), _band_times(ab_M, x), check_finite=False))
+        x /= np.linalg.norm(x)
+    lam_min = (x @ _band_times(ab_K, x)) / (x @ _band_times(ab_M, x))
+    return float(lam_max), float(lam_min)
+
+
+def conditioning(system: System) -> tuple[float, float]:
+    """Estimates of the condition number of M and of the eigenvalue spread of K q = λ M q.
+
+    The spread is λ_max / λ_min of the symmetric part of K against M, leaving out the
+    rigid-body motions that no bearing resists (λ = 0 by nature, not ill-conditioning):
+    round-off moves the lowest eigenvalues by a relative ε times it, roughly. Both come from
+    power and inverse iteration on the banded matrices (DOFs in node order), O(n), so that
+    they cost nothing next to the assembly. inf where M (or K + a tiny shift) is not positive
+    definite in floating point.
+    """
+    perm = _node_order(system)
+    M = system.M[np.ix_(perm, perm)]
+    K = 0.5 * (system.K + system.K.T)[np.ix_(perm, perm)]
+    ab_M, ab_K = _lower_band(M), _lower_band(K)
+    if ab_M is None or ab_K is None:  # not an assembled FE model (a reduced one, say)
+        return np.inf, np.inf
+    eye = np.zeros_like(ab_M)
+    eye[0] = 1.0
+    try:
+        m_max, m_min = _extreme_eigenvalues(ab_M, eye, np.zeros((M.shape[0], 0)))
+        cond_M = m_max / m_min if m_min > 0 else np.inf
+    except np.linalg.LinAlgError:
+        return np.inf, np.inf
+    try:
+        lam_max, lam_min = _extreme_eigenvalues(ab_K, ab_M, free_rigid_body_modes(system)[perm])
+    except np.linalg.LinAlgError:
+        return cond_M, np.inf
+    return cond_M, (lam_max / lam_min if lam_min > 0 else np.inf)
+
+
+def _warn_if_ill_conditioned(system: System) -> None:
+    if not all(np.all(np.isfinite(A)) for A in (system.M, system.K)):
+        warnings.warn("the assembled M or K holds inf or nan: every result will be nan", IllConditionedWarning, stacklevel=3)
+        return
+    try:
+        cond_M, cond_K = conditioning(system)
+    except (np.linalg.LinAlgError, ValueError):
+        return  # no estimate: say nothing rather than fail an assembly that succeeded
+    if np.isinf(cond_K):
+        # Not positive definite: round-off at cond >~ 1e16, or a stiffness that is indefinite
+        # by itself (hysteresis as printed); only the first is ill-conditioning.
+        K = 0.5 * (system.K + system.K.T)
+        lam = np.linalg.eigvalsh(K)
+        if lam[0] < -1e-8 * max(abs(lam[-1]), 1e-300):
+            cond_K = 0.0
+    if not np.isfinite(cond_M) or cond_M > 1e14:
+        shown = f"about {cond_M:.1e}" if np.isfinite(cond_M) else "not positive definite"
+        warnings.warn(
+            f"the mass matrix M is singular ({shown}): nodes without mass or rotary inertia; the eigenvalue "
+            "analyses and the simulator will return garbage or fail",
+            IllConditionedWarning,
+            stacklevel=3,
+        )
+    elif cond_K > CONDITION_LIMIT:
+        shown = f"about {cond_K:.1e}" if np.isfinite(cond_K) else "beyond 1e16"
+        low, high = (min(f * 2.2e-16 * cond_K, 1.0) for f in (1, 200))  # typical .. worst measured
+        warnings.warn(
+            f"ill-conditioned model: its eigenvalues K q = λ M q span {shown} (rigid-body motion aside), so "
+            f"round-off may shift the lowest natural frequencies and critical speeds by a relative {low:.0e} "
+            f"to {high:.0e}. Typical causes: bearings many orders stiffer than the shaft, very short elements "
+            "next to long ones, a very fine mesh, nearly massless nodes.",
+            IllConditionedWarning,
+            stacklevel=3,
+        )
 
 
 def _polar(rotor: Rotor) -> list[float]:

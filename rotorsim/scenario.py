@@ -11,6 +11,7 @@ from __future__ import annotations
 import hashlib
 import math
 import tomllib
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -90,6 +91,11 @@ SCHEMA: dict[str, dict[str, tuple]] = {
     },
 }
 
+#: Largest mesh accepted: the matrices are dense, 4 (n + 1) DOFs for n finite elements, a dozen
+#: of them in the assembly (about 1.5 GB at 1000 elements) and the eigenvalue analyses cost
+#: O((8 n)^3); beyond this a scenario would exhaust memory or run for hours, not fail clearly.
+MAX_FINITE_ELEMENTS = 1000
+
 _TOP = ("title", "description", "model", "materials", "elements", "disks", "bearings", "loads", "simulation", "fmu")
 
 
@@ -151,11 +157,14 @@ class _Reader:
             n = 2 if kind == "vec2" else 4
             if not isinstance(raw, list) or len(raw) != n:
                 raise bad(f"must be a list of {n} numbers, got {raw!r}")
-            return tuple(self.value("float", "any", v, f"{key}[{i}]", unit) for i, v in enumerate(raw))
+            return tuple(self.value("float", "any", v, f"{key}[{i}]", unit) for i, v in enumerate(raw, start=1))
         # float
         if isinstance(raw, bool) or not isinstance(raw, (int, float)):
             raise bad(f"must be a number, got {raw!r}")
-        x = float(raw)
+        try:
+            x = float(raw)
+        except OverflowError:  # an integer beyond the float range
+            raise bad(f"must be finite, got an integer of {len(str(abs(raw)))} digits") from None
         if not math.isfinite(x):
             raise bad(f"must be finite, got {raw!r}")
         if limit == ">0" and not x > 0:
@@ -219,13 +228,28 @@ def loads(text: str, file: str = "<scenario>") -> Scenario:
     if not materials:
         raise rd.error("materials", "missing; define at least one [materials.NAME] table")
 
+    loads_ = rd.fields(data.get("loads", {}), "loads", "loads")
+    scale = loads_["unbalance_scale"]
+
     raw_elements = data.get("elements")
+    if isinstance(raw_elements, dict):
+        raise rd.error("elements", "must be an array of [[elements]] tables (double brackets), got a single table")
     if not isinstance(raw_elements, list) or not raw_elements:
         raise rd.error("elements", "missing or empty; give the shaft as [[elements]] tables in axial order")
     elements = []
+    element_keys = []  # the table each element comes from, for error messages
+    fe_total = 0
     for i, table in enumerate(raw_elements, start=1):
         key = f"elements[{i}]"
         f = rd.fields(table, "element", key)
+        fe_total += f["count"] * f["subdivisions"]
+        if fe_total > MAX_FINITE_ELEMENTS:
+            given = [k for k in ("count", "subdivisions") if k in table]
+            raise rd.error(
+                f"{key}.{max(given, key=lambda k: f[k])}" if given else "elements",
+                f"the mesh reaches {fe_total} finite elements at {key}; at most {MAX_FINITE_ELEMENTS} in all "
+                "(the matrices are dense); use fewer count or subdivisions",
+            )
         if f["material"] not in materials:
             raise rd.error(f"{key}.material", f"unknown material {f['material']!r}; defined: {', '.join(materials)}")
         mat = materials[f["material"]]
@@ -235,10 +259,17 @@ def loads(text: str, file: str = "<scenario>") -> Scenario:
             ro, ri = f["radius"], f["inner_radius"]
             if ri >= ro:
                 raise rd.error(f"{key}.inner_radius", f"must be smaller than radius {ro} m, got {ri} m")
-            area = math.pi * (ro**2 - ri**2)
-            Iy = Iz = math.pi * (ro**4 - ri**4) / 4.0
+            try:
+                area = math.pi * (ro**2 - ri**2)
+                Iy = Iz = math.pi * (ro**4 - ri**4) / 4.0
+            except OverflowError:
+                raise rd.error(f"{key}.radius", f"too large: radius**4 overflows, got {ro!r} (m)") from None
+            if not (area > 0 and Iy > 0):
+                raise rd.error(f"{key}.radius", f"too small: the section area or inertia underflows to 0, got {ro!r} (m)")
             shear_factor = f["shear_factor"] or round_shear_factor(mat.poisson_ratio)
         else:
+            if "inner_radius" in table:
+                raise rd.error(f"{key}.inner_radius", "applies to a round section only; give radius, or leave it out")
             missing = [k for k in ("area", "Iy", "Iz") if f[k] is None]
             if missing:
                 raise rd.error(f"{key}.{missing[0]}", "missing; give radius, or all of area, Iy and Iz")
@@ -250,7 +281,7 @@ def loads(text: str, file: str = "<scenario>") -> Scenario:
             shear_factor = f["shear_factor"]
         angle = f["principal_angle"]
         if f["principal_angle_deg"] is not None:
-            if angle != 0.0:
+            if "principal_angle" in table:
                 raise rd.error(key, "give principal_angle (rad) or principal_angle_deg, not both")
             angle = math.radians(f["principal_angle_deg"])
         element = ShaftElement(
@@ -263,16 +294,13 @@ def loads(text: str, file: str = "<scenario>") -> Scenario:
             principal_angle=angle,
             internal_viscous=f["internal_viscous"],
             loss_factor=f["loss_factor"],
-            eccentricity=f["eccentricity"],
+            eccentricity=_check_scaled(rd, f"{key}.eccentricity", tuple(scale * e for e in f["eccentricity"]), scale),
             subdivisions=f["subdivisions"],
         )
+        _check_element(rd, key, element, options)
         elements.extend([element] * f["count"])
+        element_keys.extend([key] * f["count"])
     n_nodes = len(elements) + 1
-    if sum(e.subdivisions for e in elements) > 5000:
-        raise rd.error("elements", "more than 5000 finite elements in all; use fewer subdivisions")
-
-    loads_ = rd.fields(data.get("loads", {}), "loads", "loads")
-    scale = loads_["unbalance_scale"]
 
     disks = []
     raw = data.get("disks", [])
@@ -282,7 +310,14 @@ def loads(text: str, file: str = "<scenario>") -> Scenario:
         key = f"disks[{i}]"
         f = rd.fields(table, "disk", key)
         _check_node(rd, f"{key}.node", f["node"], n_nodes)
+        if abs(f["Iyz"]) > math.sqrt(f["Iy"]) * math.sqrt(f["Iz"]):  # no overflow of Iyz**2
+            raise rd.error(
+                f"{key}.Iyz",
+                f"|Iyz| must not exceed sqrt(Iy Iz) = {math.sqrt(f['Iy'] * f['Iz']):.6g} kg m2 (a positive "
+                f"semi-definite inertia tensor), got {f['Iyz']!r}",
+            )
         ecc = (scale * f["eccentricity"][0], scale * f["eccentricity"][1])
+        _check_scaled(rd, f"{key}.eccentricity", ecc, scale)
         disks.append(Disk(f["node"], f["mass"], f["Ix"], f["Iy"], f["Iz"], f["Iyz"], ecc))
 
     bearings = []
@@ -298,8 +333,9 @@ def loads(text: str, file: str = "<scenario>") -> Scenario:
         if iso and full:
             raise rd.error(f"{key}.{full[0]}", "mixes the isotropic form (k, c, k_yz, c_yz) with the general one")
         if full:
-            if f["kyy"] is None or f["kzz"] is None:
-                raise rd.error(f"{key}.kyy", "the general form needs at least kyy and kzz (N/m)")
+            missing = [k for k in ("kyy", "kzz") if f[k] is None]
+            if missing:
+                raise rd.error(f"{key}.{missing[0]}", "missing; the general form needs at least kyy and kzz (N/m)")
             g = {k: (f[k] or 0.0) for k in ("kyy", "kzz", "kyz", "kzy", "cyy", "czz", "cyz", "czy")}
             bearings.append(Bearing(node=f["node"], **g))
         else:
@@ -315,10 +351,11 @@ def loads(text: str, file: str = "<scenario>") -> Scenario:
         if name in data:
             rd.table(data[name], name)
     rotor = Rotor(tuple(elements), tuple(disks), tuple(bearings), options)
-    _check_mass(rd, rotor)
+    for key in ("title", "description"):
+        if key in data and not isinstance(data[key], str):
+            raise rd.error(key, f"must be a string, got {data[key]!r}")
+    _check_matrices(rd, rotor, element_keys)
     title = data.get("title", Path(file).stem)
-    if not isinstance(title, str):
-        raise rd.error("title", f"must be a string, got {title!r}")
     return Scenario(
         path=file,
         text=text,
@@ -336,26 +373,84 @@ def _check_node(rd: _Reader, key: str, node: int, n_nodes: int) -> None:
         raise rd.error(key, f"node {node} does not exist; this shaft has nodes 1 .. {n_nodes}")
 
 
-def _check_mass(rd: _Reader, rotor: Rotor) -> None:
-    """A singular mass matrix: rotary inertia off with Euler beams leaves rotations massless."""
+def _check_scaled(rd: _Reader, key: str, ecc: tuple, scale: float) -> tuple:
+    if not all(math.isfinite(x) for x in ecc):
+        raise rd.error(key, f"times [loads].unbalance_scale = {scale!r} overflows to {ecc} (m)")
+    return ecc
+
+
+def _check_element(rd: _Reader, key: str, element: ShaftElement, options: ModelOptions) -> None:
+    """Element matrices that overflow (or divide by an underflowed length) are reported here."""
     import numpy as np
 
-    from .assembly import assemble
+    from .elements.shaft import shaft_matrices
 
     try:
-        system = assemble(rotor)
+        with np.errstate(all="ignore"):
+            m = shaft_matrices(element.split()[0], options)
+        finite = all(np.all(np.isfinite(getattr(m, k))) for k in ("M", "W", "N", "K", "C", "K_hyst", "U", "V", "L_Y", "L_Z"))
+    except ArithmeticError:  # ZeroDivisionError, OverflowError in the scalar arithmetic
+        finite = False
+    if not finite:
+        raise rd.error(
+            key,
+            f"the element matrices overflow (length {element.length:g} m, area {element.area:g} m2, Iy {element.Iy:g}, "
+            f"Iz {element.Iz:g} m4, E {element.material.young_modulus:g} Pa, density {element.material.density:g} "
+            "kg/m3): these values are beyond the range of double precision together",
+        )
+
+
+def _check_matrices(rd: _Reader, rotor: Rotor, element_keys: list[str]) -> None:
+    """Finite assembled matrices, and a mass matrix that is positive definite and not singular.
+
+    A singular mass matrix comes from rotary inertia off with Euler beams (massless rotations),
+    or from a shaft whose mass is negligible next to the disks'.
+    """
+    import numpy as np
+
+    from .assembly import IllConditionedWarning, assemble, conditioning
+
+    try:
+        # The warning is for whoever assembles the accepted model (the CLI does), not for the check.
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", IllConditionedWarning)
+            system = assemble(rotor)
     except ModelError as exc:
         raise rd.error("", str(exc)) from None
-    cond = np.linalg.cond(system.M)
+    names = ("M", "C", "G", "K", "D", "N", "H", "U", "V", "L_Y", "L_Z")
+    if not all(np.all(np.isfinite(getattr(system, k))) for k in names):
+        # Each component is finite on its own (checked above); their sum overflowed: name the largest.
+        with np.errstate(all="ignore"):
+            f64 = np.float64
+            sizes = [(max(f64(e.material.young_modulus) * max(e.Iy, e.Iz) / f64(e.length) ** 3, f64(e.material.density) * e.area), k)
+                     for e, k in zip(rotor.elements, element_keys)]  # fmt: skip
+            sizes += [(max(d.mass, d.Ix, d.Iy, d.Iz, abs(d.Iyz), *(f64(d.mass) * abs(x) for x in d.eccentricity)), f"disks[{i}]")
+                      for i, d in enumerate(rotor.disks, start=1)]  # fmt: skip
+            sizes += [(max(abs(v) for v in (b.kyy, b.kzz, b.kyz, b.kzy, b.cyy, b.czz, b.cyz, b.czy)), f"bearings[{i}]")
+                      for i, b in enumerate(rotor.bearings, start=1)]  # fmt: skip
+            _, key = max(sizes, key=lambda sk: sk[0] if sk[0] == sk[0] else np.inf)
+        raise rd.error(key, "the assembled matrices overflow (a sum beyond 1.8e308); scale the values down")
+    cond = conditioning(system)[0]  # O(n), not the O(n^3) of an SVD
     if not np.isfinite(cond) or cond > 1e14:
+        what = f"condition number {cond:.3g}" if np.isfinite(cond) else "not positive definite"
+        if not rotor.options.rotary_inertia:
+            raise rd.error(
+                "model.rotary_inertia",
+                f"the mass matrix is singular ({what}); massless rotations need "
+                "rotary_inertia = true or disks with Iy, Iz > 0 at every node",
+            )
         raise rd.error(
-            "model.rotary_inertia",
-            f"the mass matrix is singular (condition number {cond:.3g}); massless rotations need "
-            "rotary_inertia = true or disks with Iy, Iz > 0 at every node",
+            "elements",
+            f"the mass matrix is singular ({what}): the shaft's mass is negligible next to the disks' "
+            "(check density, area, Iy and Iz against the disks' mass and inertia)",
         )
 
 
 # -- [simulation] table ---------------------------------------------------------------------
+
+#: Bounds on a run: samples (held in memory, about 300 bytes each for 3 nodes) and segments.
+MAX_SAMPLES = 10_000_000
+MAX_SEGMENTS = 1_000_000
 
 SIMULATION_SCHEMA: dict[str, tuple] = {
     "duration": ("float", ">0", _REQ, "s, simulated time"),
@@ -372,7 +467,12 @@ SIMULATION_SCHEMA: dict[str, tuple] = {
     "load_quadratic": ("float", ">=0", 0.0, "N m s2/rad2"),
     "initial_rpm": ("float", ">=0", 0.0, "rpm, torque profile start"),
     "modes": ("int", ">=0", 0, "modes per plane of the reduced model, 0 = full model"),
-    "method": ("str", ("DOP853", "RK45", "RK23", "Radau", "BDF", "LSODA"), "DOP853", "solve_ivp method"),
+    "method": (
+        "str",
+        ("auto", "exact", "DOP853", "RK45", "RK23", "Radau", "BDF", "LSODA"),
+        "auto",
+        "auto: exact transition at constant speed, else DOP853; or a solve_ivp method",
+    ),
     "rtol": ("float", (0.0, 1.0), 1e-7, "relative tolerance"),
     "atol": ("float", ">0", None, "absolute tolerance (default scaled from the static response)"),
     "initial": ("str", ("steady", "sag", "rest"), "steady", "initial state"),
@@ -437,6 +537,20 @@ def run_settings(scenario: Scenario) -> RunSettings:
     rpm = math.pi / 30.0
     n_nodes = scenario.rotor.n_nodes
     profile = f["profile"]
+    # Bounds that keep a run finite: the samples are held in memory, and each segment is a solver call.
+    if f["duration"] * f["sample_rate"] > MAX_SAMPLES:
+        which = "sample_rate" if "sample_rate" in sim else "duration"
+        raise rd.error(
+            f"simulation.{which}",
+            f"duration x sample_rate gives {f['duration'] * f['sample_rate']:.3g} samples; at most {MAX_SAMPLES:.0e} "
+            "(they are held in memory)",
+        )
+    if f["duration"] / f["segment"] > MAX_SEGMENTS:
+        which = "segment" if "segment" in sim else "duration"
+        raise rd.error(
+            f"simulation.{which}",
+            f"duration / segment gives {f['duration'] / f['segment']:.3g} segments; at most {MAX_SEGMENTS:.0e}",
+        )
 
     def need(key):
         if f[key] is None:
@@ -486,6 +600,8 @@ def run_settings(scenario: Scenario) -> RunSettings:
             key = f"simulation.outputs[{i}]"
             rd.value("int", ">0", k, key, "node")
             _check_node(rd, key, k, n_nodes)
+            if k in nodes:
+                raise rd.error(key, f"node {k} is listed twice")
             nodes.append(k)
         nodes = tuple(nodes)
 
