@@ -541,30 +541,45 @@ def simulate(
         te = t_eval[(t_eval >= t - 1e-12) & ((t_eval <= t1 + 1e-12) if last else (t_eval < t1 - 1e-12))]
         te = np.clip(te, t, t1)
         grid = te if te.size and te[-1] == t1 else np.append(te, t1)
+        stop = None  # (status, message) ending the run once this segment's samples are kept
+        speed_rpm = (x[2 * c.n + 1] if torque else kinematics.state(t)[0]) * 30 / math.pi
         if not torque and sim.exact_allowed() and _constant_speed(kinematics, t, t1):
             times = grid if grid[0] == t else np.concatenate([[t], grid])
             states = sim.propagate_exact(x, kinematics, times)
-            if not np.all(np.isfinite(states)):
-                status, message = "failed", f"the exact transition overflowed between t = {t:.6g} and {t1:.6g} s"
-                break
             states = states if grid[0] == t else states[1:]
-            x = states[-1]
+            finite = np.all(np.isfinite(states), axis=1)
             k = te.size
+            if not finite.all():
+                bad = int(np.argmin(finite))
+                stop = (
+                    "unstable",
+                    f"the motion grew beyond floating-point range at t = {grid[bad]:.6g} s, speed {speed_rpm:.1f} rpm "
+                    "(far beyond the amplitude limit within one sample: a violent instability)",
+                )
+                k = min(k, bad)
+            else:
+                x = states[-1]
             block = rec.block(c, grid[:k], states[:k], kinematics, torque)
         else:
             try:
                 sol = sim.advance(t, t1, x, kinematics, t_eval=grid, atol=atol)
             except (ValueError, np.linalg.LinAlgError, FloatingPointError) as exc:
-                status, message = "failed", f"solver error at t = {t:.6g} s: {exc}"
-                break
-            if not sol.success:
-                sp = kinematics.state(t)[0] if not torque else x[2 * c.n + 1]
-                status = "failed"
-                message = f"solver failed at t = {sol.t[-1]:.6g} s, speed {sp * 30 / math.pi:.1f} rpm: {sol.message}"
-                break
-            x = sol.y[:, -1]
-            k = te.size
-            block = rec.block(c, sol.t[:k], sol.y[:, :k].T, kinematics, torque)
+                sol = None
+                stop = ("failed", f"solver error at t = {t:.6g} s, speed {speed_rpm:.1f} rpm: {exc}")
+            if sol is not None:
+                sol.t = np.asarray(sol.t, dtype=float)  # a solver that fails at once leaves lists
+                sol.y = np.asarray(sol.y, dtype=float).reshape(x.size, sol.t.size)
+            if sol is not None and not sol.success:
+                t_fail = sol.t[-1] if sol.t.size else t
+                stop = ("failed", f"solver failed at t = {t_fail:.6g} s, speed {speed_rpm:.1f} rpm: {sol.message}")
+            if sol is None:
+                block = rec.block(c, grid[:0], np.zeros((0, x.size)), kinematics, torque)
+            else:
+                if sol.success:
+                    x = sol.y[:, -1]
+                # Everything the solver computed is kept, also in a segment that failed.
+                k = min(te.size, sol.t.size)
+                block = rec.block(c, sol.t[:k], sol.y[:, :k].T, kinematics, torque)
         # Amplitude limit
         if block.samples:
             radius = block.stationary.radius()
@@ -585,6 +600,9 @@ def simulate(
         blocks.append(block)
         if sink is not None and block.samples:
             sink(block)
+        if stop is not None:
+            status, message = stop
+            break
         t = t1
         if progress is not None:
             progress(Progress(t, duration, float(block.speed[-1]) if block.samples else 0.0, time.perf_counter() - t_start_wall))

@@ -184,7 +184,8 @@ def test_solver_failure_is_reported_with_time_and_speed(uniform, monkeypatch):
     assert result.status == "failed"
     assert "solver failed at t = 0.3 s, speed 1000.0 rpm" in result.message, result.message
     assert "spacing between numbers" in result.message
-    assert result.samples == 40 and result.t[-1] == pytest.approx(0.195)  # the segments that succeeded
+    # Every sample the solver returned is kept, those of the failing segment too.
+    assert result.samples == 60 and result.t[-1] == pytest.approx(0.295)
 
 
 def nan_force(after: float):
@@ -206,11 +207,6 @@ def test_nan_in_the_equations_is_a_failure_not_a_nan_result(uniform):
     assert np.all(np.isfinite(result.stationary.y))
 
 
-@pytest.mark.xfail(
-    reason="simulate.py drops the samples of the failing segment that the solver did compute "
-    "(the docstring promises everything computed up to the stop)",
-    strict=True,
-)
 def test_failed_run_keeps_the_samples_before_the_failure(uniform):
     result = simulate(
         uniform,
@@ -225,12 +221,6 @@ def test_failed_run_keeps_the_samples_before_the_failure(uniform):
     assert result.samples >= 75  # 0 .. 0.148 s at 500 Hz
 
 
-@pytest.mark.xfail(
-    reason="simulate.py indexes sol.t[-1] when the solver fails before the first output sample of "
-    "a segment: IndexError instead of status 'failed'",
-    raises=IndexError,
-    strict=True,
-)
 def test_failure_before_the_first_sample_of_a_segment_is_reported(uniform):
     result = simulate(
         uniform,
@@ -244,11 +234,6 @@ def test_failure_before_the_first_sample_of_a_segment_is_reported(uniform):
     assert result.status == "failed" and "rpm" in result.message
 
 
-@pytest.mark.xfail(
-    reason="simulate.py reports a solver exception (ValueError, LinAlgError, FloatingPointError) "
-    "with the time but without the speed",
-    strict=True,
-)
 def test_solver_exception_is_reported_with_time_and_speed(uniform, monkeypatch):
     real = simulate_module.solve_ivp
 
@@ -265,12 +250,6 @@ def test_solver_exception_is_reported_with_time_and_speed(uniform, monkeypatch):
     assert "t = 0.2 s" in result.message and "1000.0 rpm" in result.message, result.message
 
 
-@pytest.mark.xfail(
-    reason="simulate.py (method 'auto'): a violent instability overflows the exact transition within "
-    "the first segment and is reported as status 'failed', 'the exact transition overflowed between "
-    "t = 0 and 0.1 s', without the speed and without the samples before the overflow",
-    strict=True,
-)
 def test_violent_instability_is_reported_as_unstable_with_time_and_speed(uniform):
     """A cross-coupled bearing stiffness of 1e10 N/m: growth rate 2.8e4 1/s at 1000 rpm."""
     rotor = dataclasses.replace(
