@@ -418,8 +418,9 @@ def _check_matrices(rd: _Reader, rotor: Rotor, element_keys: list[str]) -> None:
     except ModelError as exc:
         raise rd.error("", str(exc)) from None
     names = ("M", "C", "G", "K", "D", "N", "H", "U", "V", "L_Y", "L_Z")
-    if not all(np.all(np.isfinite(getattr(system, k))) for k in names):
-        # Each component is finite on its own (checked above); their sum overflowed: name the largest.
+
+    def largest_key() -> str:
+        """The element, disk or bearing with the largest entries: where to scale the values down."""
         with np.errstate(all="ignore"):
             f64 = np.float64
             sizes = [(max(f64(e.material.young_modulus) * max(e.Iy, e.Iz) / f64(e.length) ** 3, f64(e.material.density) * e.area), k)
@@ -428,9 +429,21 @@ def _check_matrices(rd: _Reader, rotor: Rotor, element_keys: list[str]) -> None:
                       for i, d in enumerate(rotor.disks, start=1)]  # fmt: skip
             sizes += [(max(abs(v) for v in (b.kyy, b.kzz, b.kyz, b.kzy, b.cyy, b.czz, b.cyz, b.czy)), f"bearings[{i}]")
                       for i, b in enumerate(rotor.bearings, start=1)]  # fmt: skip
-            _, key = max(sizes, key=lambda sk: sk[0] if sk[0] == sk[0] else np.inf)
-        raise rd.error(key, "the assembled matrices overflow (a sum beyond 1.8e308); scale the values down")
-    cond = conditioning(system)[0]  # O(n), not the O(n^3) of an SVD
+            return max(sizes, key=lambda sk: sk[0] if sk[0] == sk[0] else np.inf)[1]
+
+    if not all(np.all(np.isfinite(getattr(system, k))) for k in names):
+        # Each component is finite on its own (checked above); their sum overflowed: name the largest.
+        raise rd.error(largest_key(), "the assembled matrices overflow (a sum beyond 1.8e308); scale the values down")
+    # The analyses multiply these matrices together (norms, factorizations, M⁻¹K, eigenvalues):
+    # entries beyond 1e100 overflow there although they are finite here.
+    biggest = max(float(np.abs(getattr(system, k)).max(initial=0.0)) for k in names)
+    if biggest > 1e100:
+        raise rd.error(
+            largest_key(),
+            f"matrix entries reach {biggest:.3g}: beyond 1e100 the analyses overflow double precision; scale the values down",
+        )
+    with np.errstate(all="ignore"):
+        cond = conditioning(system)[0]  # O(n), not the O(n^3) of an SVD
     if not np.isfinite(cond) or cond > 1e14:
         what = f"condition number {cond:.3g}" if np.isfinite(cond) else "not positive definite"
         if not rotor.options.rotary_inertia:

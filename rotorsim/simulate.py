@@ -545,7 +545,8 @@ def simulate(
         speed_rpm = (x[2 * c.n + 1] if torque else kinematics.state(t)[0]) * 30 / math.pi
         if not torque and sim.exact_allowed() and _constant_speed(kinematics, t, t1):
             times = grid if grid[0] == t else np.concatenate([[t], grid])
-            states = sim.propagate_exact(x, kinematics, times)
+            with np.errstate(over="ignore", invalid="ignore"):  # an overflow is detected below
+                states = sim.propagate_exact(x, kinematics, times)
             states = states if grid[0] == t else states[1:]
             finite = np.all(np.isfinite(states), axis=1)
             k = te.size
