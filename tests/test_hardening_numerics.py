@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import subprocess
 import sys
 import warnings
@@ -50,7 +51,9 @@ EXTREME_CASES = 11
 def fuzz_settings(name: str, slow: bool = False):
     return settings(
         max_examples=counts.examples(name, slow),
-        derandomize=not slow,
+        # Fresh draws only when asked (ROTORSIM_FRESH_FUZZ=1): CI must give the same verdict
+        # on the same code, so the slow run is derandomized too (with its own, larger sample).
+        derandomize=not (slow and os.environ.get("ROTORSIM_FRESH_FUZZ") == "1"),
         deadline=None,
         database=None,
         suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],

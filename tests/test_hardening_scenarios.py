@@ -48,7 +48,9 @@ def fuzz_settings(name: str, slow: bool = False):
     """Derandomized in the default run (the same inputs each time), fresh draws with -m slow."""
     return settings(
         max_examples=counts.examples(name, slow),
-        derandomize=not slow,
+        # Fresh draws only when asked (ROTORSIM_FRESH_FUZZ=1): CI must give the same verdict
+        # on the same code, so the slow run is derandomized too (with its own, larger sample).
+        derandomize=not (slow and os.environ.get("ROTORSIM_FRESH_FUZZ") == "1"),
         deadline=None,
         database=None,
         suppress_health_check=SLOW_CHECKS,

@@ -2,7 +2,8 @@
 hypothesis ``max_examples``) and written into docs/reliability.md, which a test keeps in sync.
 
 Each entry: test name -> (what it counts, examples in the default run, examples with -m slow).
-The default run is derandomized (the same inputs every time); the slow run draws new ones.
+The default run is derandomized (the same inputs every time); so is the slow run (a larger sample),
+unless ROTORSIM_FRESH_FUZZ=1 asks for fresh draws.
 """
 
 from __future__ import annotations
