@@ -10,6 +10,7 @@ import warnings
 
 import numpy as np
 import scipy.linalg
+import scipy.sparse
 
 from .elements.bearing import rotating_coefficients, split_isotropic
 from .elements.disk import disk_mass_load, disk_matrices, disk_unbalance
@@ -60,8 +61,36 @@ def _check(rotor: Rotor) -> None:
                 raise ModelError(f"{what}: {name} = {value!r}; every coefficient must be finite")
 
 
+class _Triplets:
+    """Scatter-add of element matrices as (row, column, value) triplets, summed into CSC at the end."""
+
+    def __init__(self):
+        self.rows, self.cols, self.vals = [], [], []
+
+    def add(self, idx: np.ndarray, block: np.ndarray) -> None:
+        k = idx.size
+        self.rows.append(np.repeat(idx, k))
+        self.cols.append(np.tile(idx, k))
+        self.vals.append(np.asarray(block, dtype=float).ravel())
+
+    def matrix(self, ndof: int) -> scipy.sparse.csc_matrix:
+        if not self.rows:
+            return scipy.sparse.csc_matrix((ndof, ndof))
+        A = scipy.sparse.coo_matrix(
+            (np.concatenate(self.vals), (np.concatenate(self.rows), np.concatenate(self.cols))), shape=(ndof, ndof)
+        ).tocsc()
+        A.sum_duplicates()
+        A.eliminate_zeros()
+        return A
+
+
 def assemble(rotor: Rotor) -> System:
-    """Assemble M, C, G, K, D, N, H of Eq. (25) and the load vectors of a rotor."""
+    """Assemble M, C, G, K, D, N, H of Eq. (25) and the load vectors of a rotor.
+
+    The element matrices are scattered into sparse matrices (O(n) memory and time for n
+    finite elements); identical finite elements (the pieces of a subdivided element) are
+    computed once.
+    """
     _check(rotor)
     options = rotor.options
     fe_elements, station_fe_node = [], [0]
@@ -70,22 +99,21 @@ def assemble(rotor: Rotor) -> System:
         station_fe_node.append(len(fe_elements))
     n_fe = len(fe_elements) + 1
     ndof = 4 * n_fe
-    zeros = lambda: np.zeros((ndof, ndof))  # noqa: E731
-    M, W, N, K, C, D, K_hyst, K_loss = (zeros() for _ in range(8))
+    names = ("M", "W", "N", "K", "C", "D", "K_hyst", "K_loss")
+    T = {name: _Triplets() for name in names}
     U, V, L_Y, L_Z = (np.zeros(ndof) for _ in range(4))
     node_x = np.zeros(n_fe)
 
+    cache: dict = {}
     for e, element in enumerate(fe_elements):
         idx = element_dofs(e, n_fe)
-        ix = np.ix_(idx, idx)
-        m = shaft_matrices(element, options)
-        M[ix] += m.M
-        W[ix] += m.W
-        N[ix] += m.N
-        K[ix] += m.K
-        C[ix] += m.C
-        K_hyst[ix] += m.K_hyst
-        K_loss[ix] += m.K_loss
+        m = cache.get(element)
+        if m is None:
+            m = cache[element] = shaft_matrices(element, options)
+        for name in ("M", "W", "N", "K", "C", "K_hyst", "K_loss"):
+            block = getattr(m, name)
+            if np.any(block):
+                T[name].add(idx, block)
         U[idx] += m.U
         V[idx] += m.V
         L_Y[idx] += m.L_Y
@@ -94,11 +122,10 @@ def assemble(rotor: Rotor) -> System:
 
     for disk in rotor.disks:
         idx = node_dofs(station_fe_node[disk.node - 1], n_fe)
-        ix = np.ix_(idx, idx)
         d = disk_matrices(disk)
-        M[ix] += d.M
-        W[ix] += d.W
-        N[ix] += d.N
+        T["M"].add(idx, d.M)
+        T["W"].add(idx, d.W)
+        T["N"].add(idx, d.N)
         u, v = disk_unbalance(disk)
         U[idx] += u
         V[idx] += v
@@ -106,31 +133,33 @@ def assemble(rotor: Rotor) -> System:
         L_Y[idx] += ly
         L_Z[idx] += lz
 
-    bearing_dofs, bearing_dev = [], []
+    bearing_dofs, bearing_dev, bearing_blocks = [], [], []
     for bearing in rotor.bearings:
         idx = node_dofs(station_fe_node[bearing.node - 1], n_fe)[[0, 2]]
-        ix = np.ix_(idx, idx)
         K_iso, C_iso, K_dev, C_dev = split_isotropic(bearing)
         # Eq. (24) on the isotropic part; the rest is periodic in θ and left to the simulator.
         iso = Bearing.isotropic(bearing.node, K_iso[0, 0], C_iso[0, 0], K_iso[0, 1], C_iso[0, 1])
         Cb, Kb, Db = rotating_coefficients(iso)
-        C[ix] += Cb
-        K[ix] += Kb
-        D[ix] += Db
+        T["C"].add(idx, Cb)
+        T["K"].add(idx, Kb)
+        T["D"].add(idx, Db)
         bearing_dofs.append(idx)
         bearing_dev.append((K_dev, C_dev))
+        bearing_blocks.append((Cb, Kb, Db))
 
-    if options.hysteresis == "paper":
-        K = K + K_hyst
+    S = {name: T[name].matrix(ndof) for name in names}
+    K = S["K"] + S["K_hyst"] if options.hysteresis == "paper" else S["K"]
+    W = S["W"]
+    zero = scipy.sparse.csc_matrix((ndof, ndof))
     system = System(
-        M=M,
-        C=C,
-        G=W.T - W,
-        K=K,
-        D=D,
-        N=N,
-        H=W.T,
-        K_loss=K_loss if options.hysteresis == "complex" else np.zeros_like(K),
+        M=S["M"],
+        C=S["C"],
+        G=(W.T - W).tocsc(),
+        K=K.tocsc(),
+        D=S["D"],
+        N=S["N"],
+        H=W.T.tocsc(),
+        K_loss=S["K_loss"] if options.hysteresis == "complex" else zero,
         U=U,
         V=V,
         L_Y=L_Y,
@@ -143,6 +172,7 @@ def assemble(rotor: Rotor) -> System:
         bearing_deviatoric=tuple(bearing_dev),
         polar_inertia=float(np.sum(_polar(rotor))),
         rotor=rotor,
+        bearing_blocks=tuple(bearing_blocks),
     )
     _warn_if_ill_conditioned(system)
     return system
@@ -192,14 +222,16 @@ def _node_order(system: System) -> np.ndarray:
     return np.column_stack([2 * k, 2 * k + 1, h + 2 * k, h + 2 * k + 1]).ravel()
 
 
-def _lower_band(A: np.ndarray) -> np.ndarray | None:
-    """LAPACK lower band storage of a symmetric matrix, or None if it is not banded."""
-    if np.any(np.tril(A, -_BAND - 1)):
+def _lower_band(A) -> np.ndarray | None:
+    """LAPACK lower band storage of a symmetric sparse matrix, or None if it is not banded."""
+    A = scipy.sparse.coo_matrix(A)
+    if A.nnz and np.any((A.row - A.col)[A.data != 0] > _BAND):
         return None
+    A = A.tocsr()
     n = A.shape[0]
     ab = np.zeros((_BAND + 1, n))
     for i in range(min(_BAND + 1, n)):
-        ab[i, : n - i] = np.diagonal(A, -i)
+        ab[i, : n - i] = A.diagonal(-i)
     return ab
 
 
@@ -253,8 +285,9 @@ def conditioning(system: System) -> tuple[float, float]:
     definite in floating point.
     """
     perm = _node_order(system)
-    M = system.M[np.ix_(perm, perm)]
-    K = 0.5 * (system.K + system.K.T)[np.ix_(perm, perm)]
+    S = system.sparse
+    M = S.M[perm][:, perm]
+    K = (0.5 * (S.K + S.K.T)).tocsr()[perm][:, perm]
     ab_M, ab_K = _lower_band(M), _lower_band(K)
     if ab_M is None or ab_K is None:  # not an assembled FE model (a reduced one, say)
         return np.inf, np.inf
@@ -273,7 +306,7 @@ def conditioning(system: System) -> tuple[float, float]:
 
 
 def _warn_if_ill_conditioned(system: System) -> None:
-    if not all(np.all(np.isfinite(A)) for A in (system.M, system.K)):
+    if not all(np.all(np.isfinite(A.data)) for A in (system.sparse.M, system.sparse.K)):
         warnings.warn("the assembled M or K holds inf or nan: every result will be nan", IllConditionedWarning, stacklevel=3)
         return
     try:
@@ -283,9 +316,7 @@ def _warn_if_ill_conditioned(system: System) -> None:
     if np.isinf(cond_K):
         # Not positive definite: round-off at cond >~ 1e16, or a stiffness that is indefinite
         # by itself (hysteresis as printed); only the first is ill-conditioning.
-        K = 0.5 * (system.K + system.K.T)
-        lam = np.linalg.eigvalsh(K)
-        if lam[0] < -1e-8 * max(abs(lam[-1]), 1e-300):
+        if _indefinite(system):
             cond_K = 0.0
     if not np.isfinite(cond_M) or cond_M > 1e14:
         shown = f"about {cond_M:.1e}" if np.isfinite(cond_M) else "not positive definite"
@@ -306,6 +337,22 @@ def _warn_if_ill_conditioned(system: System) -> None:
             IllConditionedWarning,
             stacklevel=3,
         )
+
+
+def _indefinite(system: System) -> bool:
+    """True if the symmetric part of K has an eigenvalue below −1e-8 of its largest (not round-off)."""
+    K = 0.5 * (system.sparse.K + system.sparse.K.T)
+    if system.ndof <= 400:
+        lam = np.linalg.eigvalsh(K.toarray())
+        return bool(lam[0] < -1e-8 * max(abs(lam[-1]), 1e-300))
+    import scipy.sparse.linalg
+
+    try:
+        low = scipy.sparse.linalg.eigsh(K.tocsc(), k=1, which="SA", return_eigenvectors=False, tol=1e-6, maxiter=5000)[0]
+        high = scipy.sparse.linalg.eigsh(K.tocsc(), k=1, which="LA", return_eigenvectors=False, tol=1e-6, maxiter=5000)[0]
+    except scipy.sparse.linalg.ArpackNoConvergence:
+        return False
+    return bool(low < -1e-8 * max(abs(high), 1e-300))
 
 
 def _polar(rotor: Rotor) -> list[float]:

@@ -91,10 +91,11 @@ SCHEMA: dict[str, dict[str, tuple]] = {
     },
 }
 
-#: Largest mesh accepted: the matrices are dense, 4 (n + 1) DOFs for n finite elements, a dozen
-#: of them in the assembly (about 1.5 GB at 1000 elements) and the eigenvalue analyses cost
-#: O((8 n)^3); beyond this a scenario would exhaust memory or run for hours, not fail clearly.
-MAX_FINITE_ELEMENTS = 1000
+#: Largest mesh accepted: 4 (n + 1) DOFs for n finite elements, held sparse, so that assembly,
+#: the lowest modes and the reduced time domain grow linearly (benchmarks/scaling.py: 20000
+#: elements assemble, give their lowest modes and a reduced run-up in a few hundred MB); the
+#: analyses of every mode (dense eigenvalue problems, O((8 n)^3)) are for small meshes only.
+MAX_FINITE_ELEMENTS = 20000
 
 _TOP = ("title", "description", "model", "materials", "elements", "disks", "bearings", "loads", "simulation", "fmu")
 
@@ -247,8 +248,8 @@ def loads(text: str, file: str = "<scenario>") -> Scenario:
             given = [k for k in ("count", "subdivisions") if k in table]
             raise rd.error(
                 f"{key}.{max(given, key=lambda k: f[k])}" if given else "elements",
-                f"the mesh reaches {fe_total} finite elements at {key}; at most {MAX_FINITE_ELEMENTS} in all "
-                "(the matrices are dense); use fewer count or subdivisions",
+                f"the mesh reaches {fe_total} finite elements at {key}; at most {MAX_FINITE_ELEMENTS} in all; "
+                "use fewer count or subdivisions",
             )
         if f["material"] not in materials:
             raise rd.error(f"{key}.material", f"unknown material {f['material']!r}; defined: {', '.join(materials)}")
@@ -409,6 +410,7 @@ def _check_matrices(rd: _Reader, rotor: Rotor, element_keys: list[str]) -> None:
     import numpy as np
 
     from .assembly import IllConditionedWarning, assemble, conditioning
+    from .system import MATRIX_NAMES
 
     try:
         # The warning is for whoever assembles the accepted model (the CLI does), not for the check.
@@ -431,12 +433,15 @@ def _check_matrices(rd: _Reader, rotor: Rotor, element_keys: list[str]) -> None:
                       for i, b in enumerate(rotor.bearings, start=1)]  # fmt: skip
             return max(sizes, key=lambda sk: sk[0] if sk[0] == sk[0] else np.inf)[1]
 
-    if not all(np.all(np.isfinite(getattr(system, k))) for k in names):
+    def values(k):  # the stored entries only: a large model's matrices are never made dense
+        return system.sparse.__getattr__(k).data if k in MATRIX_NAMES else getattr(system, k)
+
+    if not all(np.all(np.isfinite(values(k))) for k in names):
         # Each component is finite on its own (checked above); their sum overflowed: name the largest.
         raise rd.error(largest_key(), "the assembled matrices overflow (a sum beyond 1.8e308); scale the values down")
     # The analyses multiply these matrices together (norms, factorizations, M⁻¹K, eigenvalues):
     # entries beyond 1e100 overflow there although they are finite here.
-    biggest = max(float(np.abs(getattr(system, k)).max(initial=0.0)) for k in names)
+    biggest = max(float(np.abs(values(k)).max(initial=0.0)) for k in names)
     if biggest > 1e100:
         raise rd.error(
             largest_key(),

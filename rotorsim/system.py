@@ -1,12 +1,75 @@
-"""The assembled system of Eq. (25) and its speed-dependent matrices."""
+"""The assembled system of Eq. (25) and its speed-dependent matrices.
+
+The matrices are held sparse (the finite-element matrices are banded: a shaft element
+couples two neighbouring nodes, disks and bearings one), so that a System of n elements
+takes O(n) memory.  ``system.M`` (and C, G, K, D, N, H, K_loss) is the dense array,
+made from the sparse one on first access and cached: convenient for small models and
+the dense (LAPACK) analyses; the paths that must scale use ``system.sparse.M`` instead,
+which never makes an n × n array.
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.sparse
 
 from .model import Bearing, Rotor
+
+#: The matrices of Eq. (25) (and H, K_loss) a System holds, sparse inside.
+MATRIX_NAMES = ("M", "C", "G", "K", "D", "N", "H", "K_loss")
+
+
+class _Matrix:
+    """A System matrix: stored sparse (CSC), read dense (made on first access, cached).
+
+    Either a dense ndarray or a scipy sparse matrix may be given; a dense one is kept
+    as given (no copy) and its sparse copy is made when first asked for.
+    """
+
+    def __set_name__(self, owner, name):
+        self.name = name
+        self.dense_key, self.sparse_key = f"_dense_{name}", f"_sparse_{name}"
+
+    def __get__(self, obj, objtype=None):
+        if obj is None:
+            raise AttributeError(self.name)  # no class-level default (dataclass field without default)
+        d = obj.__dict__
+        dense = d.get(self.dense_key)
+        if dense is None:
+            dense = d[self.dense_key] = d[self.sparse_key].toarray()
+        return dense
+
+    def __set__(self, obj, value):
+        d = obj.__dict__
+        if scipy.sparse.issparse(value):
+            d[self.sparse_key] = scipy.sparse.csc_matrix(value, dtype=float)
+            d.pop(self.dense_key, None)
+        else:
+            d[self.dense_key] = np.asarray(value, dtype=float)
+            d.pop(self.sparse_key, None)
+
+    def sparse(self, obj):
+        d = obj.__dict__
+        S = d.get(self.sparse_key)
+        if S is None:
+            S = scipy.sparse.csc_matrix(d[self.dense_key])
+            S.eliminate_zeros()
+            d[self.sparse_key] = S
+        return S
+
+
+class SparseView:
+    """``system.sparse``: the System's matrices as scipy CSC matrices (never dense)."""
+
+    def __init__(self, system: System):
+        self._system = system
+
+    def __getattr__(self, name):
+        if name not in MATRIX_NAMES:
+            raise AttributeError(name)
+        return type(self._system).__dict__[name].sparse(self._system)
 
 
 @dataclass(frozen=True, eq=False)
@@ -19,6 +82,7 @@ class System:
         Mass, damping (bearings and internal viscous), Coriolis/gyroscopic (skew),
         stiffness (shaft, hysteretic as printed, bearings), bearing rotation
         damping D (Eq. 24) and centripetal matrix N.  Units SI (kg, N s/m, N/m …).
+        Dense on access (cached); ``sparse.M`` etc. are the sparse originals.
     H : ndarray (n, n)
         Angular-acceleration matrix of the Ω̇ H q term (not in the paper; see
         :mod:`rotorsim.elements.section`).
@@ -39,6 +103,10 @@ class System:
     bearings, bearing_dofs, bearing_deviatoric
         The bearings, their (Y, Z) system indices, and the parts (K_dev, C_dev)
         of their stationary coefficients that are not isotropic.
+    bearing_blocks : tuple of (C_b, K_b, D_b)
+        The 2 × 2 rotating-frame blocks of each bearing's isotropic part that the
+        assembly added to C, K and D (Eq. 24), so that the time domain can replace
+        them by the coefficients at the current speed.
     polar_inertia : float
         Total polar mass moment of inertia about the spin axis (kg m²).
     basis : ndarray or None
@@ -46,14 +114,14 @@ class System:
         matrices then act on ξ.
     """
 
-    M: np.ndarray
-    C: np.ndarray
-    G: np.ndarray
-    K: np.ndarray
-    D: np.ndarray
-    N: np.ndarray
-    H: np.ndarray
-    K_loss: np.ndarray
+    M: np.ndarray = _Matrix()
+    C: np.ndarray = _Matrix()
+    G: np.ndarray = _Matrix()
+    K: np.ndarray = _Matrix()
+    D: np.ndarray = _Matrix()
+    N: np.ndarray = _Matrix()
+    H: np.ndarray = _Matrix()
+    K_loss: np.ndarray = _Matrix()
     U: np.ndarray
     V: np.ndarray
     L_Y: np.ndarray
@@ -67,15 +135,24 @@ class System:
     polar_inertia: float
     rotor: Rotor
     basis: np.ndarray | None = None
+    bearing_blocks: tuple[tuple[np.ndarray, np.ndarray, np.ndarray], ...] | None = None
+
+    @property
+    def sparse(self) -> SparseView:
+        """The matrices as scipy CSC matrices: ``system.sparse.K`` (no dense array is made)."""
+        view = self.__dict__.get("_sparse_view")
+        if view is None:
+            view = self.__dict__["_sparse_view"] = SparseView(self)
+        return view
 
     @property
     def has_loss(self) -> bool:
         """True if the "complex" hysteresis model contributes a loss stiffness."""
-        return bool(np.any(self.K_loss))
+        return bool(self.sparse.K_loss.count_nonzero())
 
     @property
     def ndof(self) -> int:
-        return self.M.shape[0]
+        return int(self.U.shape[0])
 
     @property
     def half(self) -> int:

@@ -92,7 +92,8 @@ def reduce(system: System, basis: np.ndarray) -> System:
     Ritz basis at neighbouring speeds.
     """
     P = basis
-    proj = {name: P.T @ getattr(system, name) @ P for name in ("M", "C", "G", "K", "D", "N", "H", "K_loss")}
+    S = system.sparse
+    proj = {name: P.T @ (getattr(S, name) @ P) for name in ("M", "C", "G", "K", "D", "N", "H", "K_loss")}
     loads = {name: P.T @ getattr(system, name) for name in ("U", "V", "L_Y", "L_Z")}
     return dataclasses.replace(system, **proj, **loads, basis=P)
 
