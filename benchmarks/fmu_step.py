@@ -1,6 +1,6 @@
 """Per-step cost of the rotor FMU against calling the stepper directly; real-time factors at 1 ms.
 
-    OPENBLAS_NUM_THREADS=1 python benchmarks/fmu_step.py [--repeats 5] [--steps 1000]
+    OPENBLAS_NUM_THREADS=1 python benchmarks/fmu_step.py [--repeats 5] [--steps 1000] [--direct-only]
 
 For the general rotor (fmu/scenarios/general_rotor_runup.toml), full (r = 0) and reduced
 (r = 6 modes per plane), in three drives: constant speed (kinematic, Ω̇ = 0: the cached
@@ -10,14 +10,19 @@ Each cell is the median of ``--repeats`` runs of ``--steps`` steps of 1 ms:
 * direct: RotorStepper.step + outputs() in this process;
 * FMU: FMPy's FMU2Slave, per step one setReal of the drive input, doStep, one getReal
   of every output (12 values), the way an importer uses it;
-* solve_ivp: the stepper's previous per-step solve_ivp call (method="solve_ivp").
+* solve_ivp: the stepper's per-step solve_ivp path (method="solve_ivp").
 
-Real-time factor = 1 ms / (wall time per step).  Writes benchmarks/fmu_results.md.
+Real-time factor = 1 ms / (wall time per step).  Writes benchmarks/fmu_results.md and
+benchmarks/stepper.json (RESULTS.md's stepper section); ``--direct-only`` measures the
+stepper alone (no FMU build, no FMPy), as benchmarks/run_all.py does.  The aims (issue #12):
+≥ 50× real time for the reduced model in every drive, ≥ 5× for the full model while the
+speed changes (the stepper itself, without the FMU wrapper).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import statistics
 import sys
@@ -95,31 +100,61 @@ def main(argv=None) -> int:
     p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--steps", type=int, default=1000)
     p.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "fmu_results.md")
+    p.add_argument("--json", type=Path, default=ROOT / "benchmarks" / "stepper.json")
+    p.add_argument("--direct-only", action="store_true", help="the stepper alone: no FMU build, no FMPy")
     args = p.parse_args(argv)
 
-    from fmpy import extract, read_model_description
-
     from rotorsim.assembly import assemble
-    from rotorsim.fmubuild import build_fmu
     from rotorsim.scenario import load
 
     sc = load(SCENARIO)
     system = assemble(sc.rotor)
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
-        fmu = build_fmu(SCENARIO, Path(tmp) / "Rotor.fmu")
-        md, unzipped = read_model_description(fmu), extract(fmu)
+        if not args.direct_only:
+            from fmpy import extract, read_model_description
+
+            from rotorsim.fmubuild import build_fmu
+
+            fmu = build_fmu(SCENARIO, Path(tmp) / "Rotor.fmu")
+            md, unzipped = read_model_description(fmu), extract(fmu)
         for modes in (6, 0):
             for name, (drive, profile) in DRIVES.items():
                 steps = args.steps if modes else max(200, args.steps // 4)
+                direct(system, sc, modes, drive, profile, 20)  # warm-up: imports, first fits
                 d = statistics.median(direct(system, sc, modes, drive, profile, steps) for _ in range(args.repeats))
-                f = statistics.median(via_fmu(fmu, unzipped, md, modes, drive, profile, steps) for _ in range(args.repeats))
+                f = None
+                if not args.direct_only:
+                    f = statistics.median(via_fmu(fmu, unzipped, md, modes, drive, profile, steps) for _ in range(args.repeats))
                 ivp_steps = max(50, steps // 10)
                 s = statistics.median(
                     direct(system, sc, modes, drive, profile, ivp_steps, "solve_ivp") for _ in range(max(1, args.repeats // 2))
                 )
                 rows.append((modes, name, d, f, s))
-                print(f"r={modes} {name}: direct {d * 1e6:.0f} us, FMU {f * 1e6:.0f} us, solve_ivp {s * 1e6:.0f} us", flush=True)
+                shown = "" if f is None else f", FMU {f * 1e6:.0f} us"
+                print(f"r={modes} {name}: direct {d * 1e6:.0f} us{shown}, solve_ivp {s * 1e6:.0f} us", flush=True)
+    record = {
+        "scenario": str(SCENARIO.relative_to(ROOT)),
+        "steps": args.steps,
+        "repeats": args.repeats,
+        "timer": "time.perf_counter, wall per 1 ms step incl. outputs(), median of the repeats",
+        "load_average": os.getloadavg(),
+        "rows": [
+            {
+                "modes": modes,
+                "drive": name,
+                "direct_us": d * 1e6,
+                "real_time_factor_direct": H / d,
+                "fmu_us": None if f is None else f * 1e6,
+                "solve_ivp_us": s * 1e6,
+            }
+            for modes, name, d, f, s in rows
+        ],
+    }
+    args.json.write_text(json.dumps(record, indent=1) + "\n")
+    if args.direct_only:
+        print(f"wrote {args.json}")
+        return 0
     threads = os.environ.get("OPENBLAS_NUM_THREADS", "unset")
     lines = [
         "# Rotor FMU: per-step cost and real-time factor (1 ms communication step)",
@@ -137,9 +172,9 @@ def main(argv=None) -> int:
     lines += [
         "",
         "Direct = `RotorStepper.step` + `outputs()`; FMU = setReal of the inputs, doStep, getReal of the 12 outputs through "
-        'FMPy and pythonfmu; solve_ivp = the previous per-step `solve_ivp` path (`method="solve_ivp"`, rtol 1e-8). '
-        "Constant speed uses the cached exact transition; ramp and torque use 4th-order Magnus sub-steps "
-        "(0.5 ms reduced, 0.25 ms full).",
+        'FMPy and pythonfmu; solve_ivp = the per-step `solve_ivp` path (`method="solve_ivp"`, rtol 1e-8). '
+        "Constant speed uses the cached exact transition; ramp and torque use 4th-order Magnus step maps interpolated in "
+        "the speed (docs/time-integration.md), fitted once per held input.",
     ]
     args.out.write_text("\n".join(lines) + "\n")
     print(f"wrote {args.out}")

@@ -11,7 +11,8 @@ Steps, one after another (never two at a time: both sides must see the same mach
 4. ``benchmarks/floor.py`` -> floor.json;
 5. ``benchmarks/scaling.py`` -> scaling.json;
 6. ``benchmarks/runup.py`` -> runup.json, runup.md;
-7. RESULTS.md from the JSON files.
+7. ``benchmarks/fmu_step.py --direct-only`` -> stepper.json (RotorStepper at 1 ms steps);
+8. RESULTS.md from the JSON files.
 
 Every script pins BLAS to one thread.  Set ROSS_VENV / ROSS_PYTHON as for setup_ross_env.sh.
 """
@@ -203,7 +204,7 @@ def render(meta):
     conv = a["run_up"].get("ross_convention_check", {})
     ross_sign = conv.get("one_sided_negated (ROSS's Ksdt sign)", {}).get("vs_ross")
     for p in ru:
-        if p["program"] != "rotorsim" or ("RotorStepper" not in p["path"] and "10 modes" not in p["path"]):
+        if p["program"] != "rotorsim" or ("RotorStepper" not in p["path"] and "default method" not in p["path"]):
             continue
         w(
             f"| run-up 0 → 20000 rpm in 2 s, 1 kHz out | `run_time_response(speeds, F, t)` (Newmark, dt 1e-5 s) | {fmt_s(ross_nm['cpu_median_s'])} | "
@@ -322,8 +323,6 @@ def render(meta):
 
     # ---- scaling
     baseline = min(r["peak_rss_MB"] for r in scaling["rows"])
-    largest = max(scaling["sizes"])
-    array_MB = (4 * (largest + 1)) ** 2 * 8 / 2**20
     p_time = scaling["summary"].get("time_reduced", {}).get("time_exponent")
     p_runup = scaling["summary"].get("run_up_reduced", {}).get("time_exponent")
     w("## Scaling with the mesh")
@@ -331,10 +330,9 @@ def render(meta):
     w(
         "The uniform asymmetric shaft of Jei & Lee Sec. 6 (rotary inertia on, shear off), bearing damping 0.18e4 N s/m "
         "added, distributed eccentricity 10 µm, meshed with n elements (4(n + 1) DOFs): `benchmarks/scaling.py`. Each cell "
-        "runs in a fresh process; CPU seconds (median of 3 under 1 s, else one run; sparse copies rebuilt each run) / peak "
-        f"resident memory of that process (MB; the interpreter with numpy and scipy is ~{baseline:.0f} MB, the System's dense "
-        "matrices 8 × (4(n+1))² × 8 B). p: exponent of time ∝ n^p fitted over n ≥ 50 (over all sizes where fewer). Frequency-domain "
-        "analyses switch to the sparse paths from 200 DOFs (n ≥ 50)."
+        "runs in a fresh process; CPU seconds (median of 3 under 1 s, else one run) / peak resident memory of that process "
+        f"(MB; the interpreter with numpy and scipy is ~{baseline:.0f} MB). p: exponent of time ∝ n^p fitted over n ≥ 50 "
+        "(over all sizes where fewer). Frequency-domain analyses switch to the sparse paths from 200 DOFs (n ≥ 50)."
     )
     w("")
     sizes = scaling["sizes"]
@@ -350,32 +348,63 @@ def render(meta):
     w("")
     w("Where it does not grow linearly, and why:")
     w("")
+    pipe = [r for r in scaling["rows"] if r["analysis"] == "pipeline"]
+    at2000 = next((r for r in pipe if r["elements"] == 2000), None)
+    dense_made = sorted({(r["analysis"], r["elements"]) for r in scaling["rows"] if r.get("dense_matrices_made")})
+    if at2000:
+        w(
+            f"- **The 2000-element shaft** (8004 DOFs): assemble, its 10 lowest whirl speeds and the reduced run-up in one process "
+            f"take {fmt_s(at2000['cpu_median_s'])} s CPU ({fmt_s(at2000.get('wall_median_s'))} s wall) and {at2000['peak_rss_MB']:.0f} MB "
+            "peak (aim: within 30 s and 1 GB)."
+        )
     w(
-        f"- **The time-domain path (reduced model) grows less than linearly** (p = {p_time:.2f} at constant speed, "
-        f"{p_runup:.2f} for the run-up): its cost is the integration of 2 × 10 modal "
-        "coordinates, whose highest retained frequency converges with the mesh, plus O(n) work per basis (sparse "
-        f"shift-invert Lanczos per plane, sparse projections and static correction). At n = {largest} the O(n²) parts that remain "
-        "are small: the dense System arrays scanned once for their band, and `_Coordinates.project`, which forms Pᵀ M "
-        "densely at every basis refresh (outside this work's files)."
+        "- **Memory is linear**: the System holds its matrices sparse (element matrices scattered as triplets into CSC); a "
+        "dense n × n array is made only when an analysis asks for `system.M` (the dense eigenvalue problems, small models). "
+        + (
+            "No analysis of the linear rows made one."
+            if not any(
+                a in ("assemble", "modal_lowest", "critical_lowest", "run_up_reduced", "pipeline", "time_reduced")
+                for a, _ in dense_made
+            )
+            else f"Dense arrays were made in: {dense_made}."
+        )
     )
     w(
-        "- **The full model in the time domain is not linear and cannot be**: an explicit integrator's step is bounded by "
-        "the highest natural frequency, which grows with n (∝ n with rotary inertia, ∝ n² without), and each step costs "
-        "a dense (n × 6n) product — the `RotorStepper`'s exact transition is a dense expm of the 2n state matrix (O(n³) once, "
-        "O(n²) per sample). Large models belong to the reduced path."
+        f"- **The reduced time domain grows about linearly** (p = {p_time:.2f} at constant speed, {p_runup:.2f} for the "
+        "run-up): O(n) work per basis (sparse shift-invert Lanczos per plane, sparse projections, a sparse LU for the "
+        "static correction), then the integration of 2 × 10 modal coordinates, whose cost does not depend on n."
+    )
+    w(
+        "- **The full model in the time domain is not linear and cannot be**: its exact transition is the exponential of "
+        "the dense 2n state matrix (O(n³) once, O(n²) per sample), and any explicit integrator's step shrinks with the "
+        "highest natural frequency, which grows with n. Large models belong to the reduced path."
     )
     w(
         "- **The dense whirl and Eq. 41 (every mode, every root) are O(n³)** by nature; `lowest_modes` and "
-        "`lowest_critical_speeds` solve for the lowest ones only, by sparse shift-invert (ARPACK), O(n) per solve, and "
-        "`campbell` and `response_sweep` use the sparse paths for large models. Their growth above linear at the largest "
-        "meshes is the O(n²) scan of the dense System arrays for their band and the ARPACK iterations."
-    )
-    w(
-        f"- **Memory is O(n²) in `assemble`**: the System holds dense (4(n+1))² arrays ({array_MB:.0f} MB each at n = {largest}) and assembly "
-        "makes temporaries of the same size. The analyses' own growth is O(n) on the sparse paths. Assembling sparse "
-        "matrices directly (assembly.py, system.py) would make the whole pipeline linear in memory."
+        "`lowest_critical_speeds` solve for the lowest ones only, by sparse shift-invert (ARPACK), O(n) per solve."
     )
     w("")
+    stepper_path = HERE / "stepper.json"
+    if stepper_path.exists():
+        st = json.loads(stepper_path.read_text())
+        w("## RotorStepper (the FMU's engine) at 1 ms steps")
+        w("")
+        w(
+            f"`benchmarks/fmu_step.py --direct-only`: the general rotor of `{st['scenario']}` (32 DOFs), sensors at nodes 1, "
+            "4, 8, one force input; `RotorStepper.step` + `outputs()` per 1 ms step, wall time, median of "
+            f"{st['repeats']} runs of {st['steps']} steps (full model: a quarter). Aims (issue #12): ≥ 50× real time for the "
+            "reduced model in every drive, ≥ 5× for the full model while the speed changes. The FMU wrapper's own cost "
+            "(pythonfmu, FMPy) comes on top: benchmarks/fmu_results.md."
+        )
+        w("")
+        w("| model | drive | µs per step | real-time factor | per-step solve_ivp (µs) |")
+        w("|---|---|---:|---:|---:|")
+        for r in st["rows"]:
+            model = f"reduced r = {r['modes']}" if r["modes"] else "full"
+            w(
+                f"| {model} | {r['drive']} | {r['direct_us']:.0f} | {r['real_time_factor_direct']:.0f}× | {r['solve_ivp_us']:.0f} |"
+            )
+        w("")
     if runup_md:
         w("## Run-up benchmark (benchmarks/runup.py)")
         w("")
@@ -390,9 +419,10 @@ def render(meta):
     w("")
     w(
         "`run_all.py` (this run), `ross_side.py` + `setup_ross_env.sh` + `ROSS-NOTES.md` (ROSS side), `vs_ross.py`, "
-        "`floor.py`, `scaling.py`, `runup.py`; results in `ross_results.json`, `vs_ross.json`, `floor.json`, "
-        "`scaling.json`, `runup.json` / `runup.md`. The equivalence of the fast (sparse) paths with the dense ones is "
-        "pinned by `tests/test_perf_equivalence.py`."
+        "`floor.py`, `scaling.py`, `runup.py`, `fmu_step.py`; results in `ross_results.json`, `vs_ross.json`, `floor.json`, "
+        "`scaling.json`, `runup.json` / `runup.md`, `stepper.json`. The equivalence of the fast (sparse) paths with the "
+        "dense ones is pinned by `tests/test_perf_equivalence.py`, every fast time-domain propagator against solve_ivp by "
+        "`tests/test_time_domain_propagators.py`."
     )
     (HERE / "RESULTS.md").write_text("\n".join(L) + "\n")
 
@@ -415,6 +445,7 @@ def main(argv=None):
     steps["floor"] = run([sys.executable, HERE / "floor.py"], env=env)
     steps["scaling"] = run([sys.executable, HERE / "scaling.py"], env=env)
     steps["runup"] = run([sys.executable, HERE / "runup.py"], env=env, stdout=subprocess.DEVNULL)
+    steps["stepper"] = run([sys.executable, HERE / "fmu_step.py", "--direct-only"], env=env, stdout=subprocess.DEVNULL)
     meta["total_wall_s"] = time.perf_counter() - t0
     meta_path.write_text(json.dumps(meta, indent=1) + "\n")
     render(meta)

@@ -1,9 +1,11 @@
-"""Run-up benchmark (issue: time-domain simulator, "Speed").
+"""Run-up benchmark (issue: time-domain simulator, "Speed"; issue #12, the default path).
 
 The 0 -> 20000 rpm run-up of the Table 3 rotor in 2 s from the static sag, with unbalance and
 gravity (scenarios/runup_general_rotor.toml), by every solution path; accuracy against a
 tight-tolerance full-model reference (DOP853, rtol 1e-11) at the same 2 kHz samples; CPU time
 (process_time, median of --repeats runs in this process); a profile of the default path.
+The default method ("auto") integrates a ramp by Magnus step maps interpolated in speed
+(docs/time-integration.md); "solve_ivp forced" rows are the general integrator.
 
     python benchmarks/runup.py [--repeats 3] [--out benchmarks/runup.json]
 
@@ -35,14 +37,15 @@ from rotorsim.simulate import SolverSettings, simulate  # noqa: E402
 SCENARIO = ROOT / "scenarios" / "runup_general_rotor.toml"
 PATHS = [
     # name, modes, method, rtol
-    ("default: 9 modes/plane, DOP853, rtol 1e-7", 9, "DOP853", 1e-7),
-    ("10 modes/plane, DOP853, rtol 1e-7", 10, "DOP853", 1e-7),
-    ("8 modes/plane, DOP853, rtol 1e-7", 8, "DOP853", 1e-7),
-    ("6 modes/plane, DOP853, rtol 1e-7", 6, "DOP853", 1e-7),
-    ("10 modes/plane, Radau + Jacobian, rtol 1e-6", 10, "Radau", 1e-6),
-    ("full, DOP853, rtol 1e-7", 0, "DOP853", 1e-7),
-    ("full, Radau + Jacobian, rtol 1e-7", 0, "Radau", 1e-7),
-    ("full, LSODA + Jacobian, rtol 1e-7", 0, "LSODA", 1e-7),
+    ("scenario default: 9 modes/plane, auto (Magnus maps), rtol 1e-7", 9, "auto", 1e-7),
+    ("modes = auto, auto (Magnus maps), rtol 1e-7", "auto", "auto", 1e-7),
+    ("full, auto (Magnus maps), rtol 1e-7", 0, "auto", 1e-7),
+    ("full, auto (Magnus maps), rtol 1e-9", 0, "auto", 1e-9),
+    ("10 modes/plane, auto (Magnus maps), rtol 1e-7", 10, "auto", 1e-7),
+    ("9 modes/plane, DOP853, rtol 1e-7 (solve_ivp forced)", 9, "DOP853", 1e-7),
+    ("10 modes/plane, DOP853, rtol 1e-7 (solve_ivp forced)", 10, "DOP853", 1e-7),
+    ("full, DOP853, rtol 1e-7 (solve_ivp forced)", 0, "DOP853", 1e-7),
+    ("full, Radau + Jacobian, rtol 1e-7 (solve_ivp forced)", 0, "Radau", 1e-7),
 ]
 
 
@@ -71,7 +74,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "runup.json"))
-    ap.add_argument("--skip-slow", action="store_true", help="leave out the full-model LSODA path")
+    ap.add_argument("--skip-slow", action="store_true", help="leave out the forced solve_ivp paths of the full model")
     args = ap.parse_args(argv)
 
     scenario = load(SCENARIO)
@@ -83,7 +86,7 @@ def main(argv=None):
     ref_cpu = time.process_time() - t0
     rows = []
     for name, modes, method, rtol in PATHS:
-        if args.skip_slow and method == "LSODA":
+        if args.skip_slow and method != "auto" and modes == 0:
             continue
         cpu, result = [], None
         for _ in range(args.repeats):
@@ -104,6 +107,8 @@ def main(argv=None):
                 "cpu_s": cpu,
                 "cpu_median_s": statistics.median(cpu),
                 "rhs_calls": result.info["rhs_calls"],
+                "modes_used": result.info["modes"],
+                "propagators": sorted({st["propagator"] for st in result.info["stretches"]}),
                 "peak_error": err,
                 "rms_error": rms,
             }
@@ -127,9 +132,15 @@ def main(argv=None):
         "profile_default": profile,
     }
     Path(args.out).write_text(json.dumps(out, indent=1))
-    md = ["| path | CPU median (s) | RHS calls | peak error vs reference | RMS error |", "|---|---|---|---|---|"]
+    md = [
+        "| path | modes used | propagators | CPU median (s) | RHS calls | peak error vs reference | RMS error |",
+        "|---|---:|---|---:|---:|---:|---:|",
+    ]
     for r in rows:
-        md.append(f"| {r['path']} | {r['cpu_median_s']:.2f} | {r['rhs_calls']} | {r['peak_error']:.1e} | {r['rms_error']:.1e} |")
+        md.append(
+            f"| {r['path']} | {r['modes_used']} | {', '.join(r['propagators'])} | {r['cpu_median_s']:.3f} | {r['rhs_calls']} | "
+            f"{r['peak_error']:.1e} | {r['rms_error']:.1e} |"
+        )
     md.append("")
     md.append(
         f"Reference: full model, DOP853, rtol 1e-11, {ref_cpu:.1f} s CPU. Peaks: "

@@ -5,11 +5,11 @@ Iy = 0.8482e-5 m⁴, Iz = 0.1188e-4 m⁴, rotary inertia on, shear off, bearings
 0.4178e8 N/m at the ends), here with bearing damping 0.18e4 N s/m (so that responses
 settle) and a distributed mass eccentricity of 10 µm along Y (the unbalance).  It is two
 user elements (nodes 1, 2 = midspan, 3) meshed with n/2 finite elements each, for
-n = 10, 20, 50, 100, 200, 400 (44 .. 1604 DOFs).
+n = 10 .. 20000 (44 .. 80004 DOFs); the analyses of every mode (dense) stop at small meshes.
 
 Each analysis runs in a fresh process per mesh (so that its memory is its own): CPU time
 (time.process_time; the median of 3 runs when a run is under a second, one run
-otherwise; the sparse copies of the matrices are rebuilt for every run), the peak resident
+otherwise), whether any dense n × n matrix was made (System.M etc. on access), the peak resident
 memory of the process and its growth during the analysis, and the exponent p of
 time ∝ n^p fitted over n ≥ 50 (the sizes where fixed costs no longer dominate).
 Analyses whose cost grows too fast for the time budget stop at a smaller mesh.
@@ -38,25 +38,26 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(ROOT))
 
-SIZES = (10, 20, 50, 100, 200, 400)
+SIZES = (10, 20, 50, 100, 200, 400, 1000, 2000, 5000, 10000, 20000)
 SPEED_RPM = 15000.0  # Table 1's speed; stable (between the 2nd and 3rd pairs of critical speeds)
 RPM = 30.0 / math.pi
 MARKER = "SCALING_RESULT "
 
 #: name -> (description, largest mesh it runs on)
 ANALYSES = {
-    "assemble": ("assemble(rotor): the System's dense M, C, G, K, D, N, H", 400),
-    "modal_lowest": ("lowest_modes(system, 15000 rpm, 12)", 400),
+    "assemble": ("assemble(rotor): sparse M, C, G, K, D, N, H", 20000),
+    "modal_lowest": ("lowest_modes(system, 15000 rpm, 10): the 10 lowest whirl speeds", 20000),
     "modal_all_dense": ("whirl(system, 15000 rpm): every mode, dense eig of the 2n state matrix", 100),
-    "critical_lowest": ("lowest_critical_speeds(system, 8)", 400),
+    "critical_lowest": ("lowest_critical_speeds(system, 8)", 20000),
     "critical_all_dense": ("critical_speeds(system): every root, dense QZ", 100),
-    "campbell": ("campbell(system, 31 speeds 0-15000 rpm, n_modes=8)", 400),
-    "unbalance": ("response_sweep(system, 200 speeds, nodes=(2,), gravity=(0, 0))", 400),
-    "time_reduced": ("1 s at 15000 rpm from rest: simulate(), 10 modes/plane, DOP853 rtol 1e-8", 400),
-    "time_stepper_reduced": ("same, RotorStepper exact transition per 1 ms, 10 modes/plane", 400),
-    "time_stepper_full": ("same, RotorStepper exact transition per 1 ms, full model", 100),
-    "time_full": ("same, simulate(), full model, DOP853 rtol 1e-8", 20),
-    "run_up_reduced": ("run-up 0-15000 rpm in 2 s from rest: simulate(), 10 modes/plane, DOP853 rtol 1e-7", 400),
+    "campbell": ("campbell(system, 31 speeds 0-15000 rpm, n_modes=8)", 2000),
+    "unbalance": ("response_sweep(system, 200 speeds, nodes=(2,), gravity=(0, 0))", 2000),
+    "time_reduced": ("1 s at 15000 rpm from rest: simulate(), 10 modes/plane, default (exact transition)", 20000),
+    "time_stepper_reduced": ("same, RotorStepper, 10 modes/plane, 1 ms steps", 20000),
+    "time_stepper_full": ("same, RotorStepper, full model, 1 ms steps", 100),
+    "time_full": ("same, simulate(), full model, default (exact transition)", 200),
+    "run_up_reduced": ("run-up 0-15000 rpm in 2 s from rest: simulate(), 10 modes/plane, default (Magnus maps)", 20000),
+    "pipeline": ("assemble + 10 lowest whirl speeds + the reduced run-up above, in one process", 20000),
 }
 
 
@@ -103,6 +104,20 @@ def _analysis(name: str, system):
             system, kinematics, duration, modes=modes, loads=loads, solver=SolverSettings(rtol=rtol), initial="rest", nodes=(2,)
         )
 
+    def pipeline():
+        fresh = assemble(system.rotor)
+        lowest_modes(fresh, speed, 10)
+        simulate(
+            fresh,
+            SpeedTable.ramp(0.0, speed, speed / 2.0),
+            2.0,
+            modes=10,
+            loads=loads,
+            solver=SolverSettings(rtol=1e-7),
+            initial="rest",
+            nodes=(2,),
+        )
+
     def stepper(modes):
         def run():
             s = RotorStepper(system, modes=modes, loads=loads, sensor_nodes=(2,))
@@ -115,7 +130,7 @@ def _analysis(name: str, system):
 
     table = {
         "assemble": lambda: assemble(system.rotor),  # (the first one, before timing, set the memory)
-        "modal_lowest": lambda: lowest_modes(system, speed, 12),
+        "modal_lowest": lambda: lowest_modes(system, speed, 10),
         "modal_all_dense": lambda: whirl(system, speed),
         "critical_lowest": lambda: lowest_critical_speeds(system, 8),
         "critical_all_dense": lambda: critical_speeds(system),
@@ -126,16 +141,16 @@ def _analysis(name: str, system):
         "time_stepper_full": stepper(0),
         "time_full": sim(SpeedTable.constant(speed), 1.0, 0, 1e-8),
         "run_up_reduced": sim(SpeedTable.ramp(0.0, speed, speed / 2.0), 2.0, 10, 1e-7),
+        "pipeline": pipeline,
     }
     return table[name]
 
 
 def child(n: int, name: str) -> None:
-    from rotorsim.analysis import _sparse
     from rotorsim.assembly import assemble
 
     rotor = uniform_shaft(n)
-    if name == "assemble":  # memory from before the System exists
+    if name in ("assemble", "pipeline"):  # memory from before the System exists
         rss_before = _rss_bytes()
         system = assemble(rotor)
         run = _analysis(name, system)
@@ -143,14 +158,15 @@ def child(n: int, name: str) -> None:
         system = assemble(rotor)
         run = _analysis(name, system)
         rss_before = _rss_bytes()
-    cpu = []
+    cpu, wall = [], []
     for _ in range(3):
-        _sparse._cache.clear()  # every run pays for its sparse copies
-        c0 = time.process_time()
+        c0, w0 = time.process_time(), time.perf_counter()
         run()
         cpu.append(time.process_time() - c0)
+        wall.append(time.perf_counter() - w0)
         if cpu[0] >= 1.0:
             break
+    dense = [k for k in system.__dict__ if k.startswith("_dense_")]
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
     record = {
         "elements": n,
@@ -158,6 +174,8 @@ def child(n: int, name: str) -> None:
         "analysis": name,
         "cpu_s": cpu,
         "cpu_median_s": statistics.median(cpu),
+        "wall_median_s": statistics.median(wall),
+        "dense_matrices_made": dense,
         "peak_rss_MB": peak / 2**20,
         "rss_before_MB": rss_before / 2**20,
         "rss_growth_MB": max(0.0, peak - rss_before) / 2**20,
@@ -201,7 +219,7 @@ def main(argv=None):
             record = json.loads(line[len(MARKER) :])
             rows.append(record)
             print(
-                f"[scaling] {name:22s} n={n:4d}  {record['cpu_median_s']:8.3f} s  peak {record['peak_rss_MB']:7.1f} MB",
+                f"[scaling] {name:22s} n={n:5d}  {record['cpu_median_s']:8.3f} s  peak {record['peak_rss_MB']:7.1f} MB",
                 file=sys.stderr,
                 flush=True,
             )

@@ -341,7 +341,7 @@ def _simulate_path(system, kinematics, duration, modes, method, rtol):
     return run
 
 
-def _stepper_path(system, speed0, accel, steps, modes=0, max_substep=1e-3):
+def _stepper_path(system, speed0, accel, steps, modes=0, max_substep=None):
     import numpy as np
 
     from rotorsim.simulate import Loads
@@ -468,15 +468,36 @@ def run_up(system, ross, repeats, slow_repeats):
     reference, ref_timing = measure(_simulate_path(system, kin, 2.0, 0, "DOP853", 1e-11), 1)
     ref_y, ref_z = reference.stationary.y, reference.stationary.z
     paths = [
-        ("simulate(), 10 modes/plane, DOP853 rtol 1e-7", _simulate_path(system, kin, 2.0, 10, "DOP853", 1e-7), slow_repeats),
         (
-            "simulate(), 9 modes/plane, DOP853 rtol 1e-7 (runup scenario default)",
-            _simulate_path(system, kin, 2.0, 9, "DOP853", 1e-7),
+            "simulate(), full model, default method (auto: Magnus maps interpolated in speed), rtol 1e-8",
+            _simulate_path(system, kin, 2.0, 0, "auto", 1e-8),
+            repeats,
+        ),
+        (
+            "simulate(), 10 modes/plane, default method (auto), rtol 1e-8",
+            _simulate_path(system, kin, 2.0, 10, "auto", 1e-8),
+            repeats,
+        ),
+        (
+            "simulate(), 10 modes/plane, DOP853 rtol 1e-7 (solve_ivp forced)",
+            _simulate_path(system, kin, 2.0, 10, "DOP853", 1e-7),
             slow_repeats,
         ),
-        ("simulate(), full model, DOP853 rtol 1e-8", _simulate_path(system, kin, 2.0, 0, "DOP853", 1e-8), slow_repeats),
-        ("simulate(), full model, Radau + Jacobian rtol 1e-7", _simulate_path(system, kin, 2.0, 0, "Radau", 1e-7), slow_repeats),
-        ("RotorStepper, 4th-order Magnus, 1 ms steps, full model", _stepper_path(system, 0.0, accel, 2000), slow_repeats),
+        (
+            "simulate(), full model, DOP853 rtol 1e-8 (solve_ivp forced)",
+            _simulate_path(system, kin, 2.0, 0, "DOP853", 1e-8),
+            slow_repeats,
+        ),
+        (
+            "simulate(), full model, Radau + Jacobian rtol 1e-7 (solve_ivp forced)",
+            _simulate_path(system, kin, 2.0, 0, "Radau", 1e-7),
+            slow_repeats,
+        ),
+        (
+            "RotorStepper, 1 ms steps, full model (Magnus maps interpolated in speed)",
+            _stepper_path(system, 0.0, accel, 2000),
+            repeats,
+        ),
     ]
     rows = []
     for name, run, n in paths:

@@ -9,7 +9,6 @@ held.
 from __future__ import annotations
 
 import bisect
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -101,10 +100,22 @@ class SpeedTable:
             return state
         return self.state
 
+    @property
+    def slopes(self) -> tuple[float, ...]:
+        """Ω̇ on each linear piece between consecutive points (rad/s²)."""
+        return self._slopes
+
     def arrays(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Vectorised :meth:`state` over sample times."""
-        out = np.array([self.state(float(x)) for x in np.asarray(t).ravel()]).reshape(-1, 3)
-        return out[:, 0], out[:, 1], out[:, 2]
+        """Vectorised :meth:`state` over sample times: (Ω, Ω̇, θ) arrays."""
+        t = np.asarray(t, dtype=float).ravel()
+        times, speeds, angles = np.asarray(self.times), np.asarray(self.speeds), np.asarray(self._angles)
+        slopes = np.concatenate([[0.0], np.asarray(self._slopes, dtype=float), [0.0]])
+        i = np.searchsorted(times, t, side="right")  # piece: 0 before the first point, len after the last
+        start = np.clip(i - 1, 0, len(times) - 1)
+        dt = t - times[start]
+        a = slopes[i]
+        w0 = speeds[start]
+        return w0 + a * dt, a, angles[start] + w0 * dt + 0.5 * a * dt * dt
 
     @property
     def max_speed(self) -> float:
@@ -123,7 +134,8 @@ class TorqueDrive:
     drive_torque : float or callable (t, Ω) -> float
         Drive torque (N m).
     load_torque : float
-        Constant load (friction) torque T_0 (N m), opposing positive spin.
+        Constant load (friction) torque T_0 (N m), opposing the spin
+        (:func:`friction_torque`).
     load_viscous : float
         Viscous load coefficient c_1 (N m s/rad).
     load_quadratic : float
@@ -147,5 +159,25 @@ class TorqueDrive:
     def torque(self, t: float, speed: float) -> float:
         """Net torque on the spin (N m)."""
         drive = self.drive_torque(t, speed) if callable(self.drive_torque) else self.drive_torque
-        friction = self.load_torque * (math.copysign(1.0, speed) if speed != 0 else 0.0)
-        return drive - friction - self.load_viscous * speed - self.load_quadratic * speed * abs(speed)
+        return (
+            drive
+            - friction_torque(self.load_torque, speed, drive)
+            - self.load_viscous * speed
+            - self.load_quadratic * speed * abs(speed)
+        )
+
+
+def friction_torque(load_torque: float, speed, drive):
+    """The constant load torque T_0 against the spin (N m): T_0 sign Ω, and at rest the part of the
+    drive torque it holds, clip(T, −T_0, T_0) (Coulomb friction: a rotor at rest starts only when
+    |T| > T_0, and the friction torque does not jump as it starts).
+
+    ``speed`` and ``drive`` may be arrays (broadcast).
+    """
+    if np.ndim(speed) == 0 and np.ndim(drive) == 0:
+        if speed > 0:
+            return load_torque
+        if speed < 0:
+            return -load_torque
+        return min(max(drive, -load_torque), load_torque)
+    return np.where(speed != 0, load_torque * np.sign(speed), np.clip(drive, -load_torque, load_torque))

@@ -17,13 +17,25 @@ from .system import System
 
 
 def run_summary(result: SimulationResult) -> dict:
-    """The summary of a run: what ``--json`` prints and the log's final metadata record holds."""
+    """The summary of a run: what ``--json`` prints and the log's final metadata record holds.
+
+    ``integration`` says how the run was integrated: the modes per plane actually used (also
+    when ``modes = "auto"`` chose them), the solve_ivp method where solve_ivp ran, and per
+    stretch of time the propagator picked (docs/time-integration.md).
+    """
+    info = result.info or {}
     return {
         "status": result.status,
         "samples": result.samples,
         "t_end_s": float(result.t[-1]) if result.samples else 0.0,
         "peaks": result.peaks(),
         "message": result.message,
+        "integration": {
+            "modes": info.get("modes"),
+            "method": info.get("method"),
+            "ivp_method": info.get("ivp_method"),
+            "stretches": info.get("stretches", []),
+        },
     }
 
 

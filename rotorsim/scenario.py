@@ -144,6 +144,12 @@ class _Reader:
             if isinstance(limit, tuple) and raw not in limit:
                 raise self.error(key, f"must be one of {', '.join(map(repr, limit))}, got {raw!r}")
             return raw
+        if kind == "int_or_auto":
+            if raw == "auto":
+                return raw
+            if isinstance(raw, bool) or not isinstance(raw, int):
+                raise bad(f'must be an integer or "auto", got {raw!r}')
+            return self.value("int", limit, raw, key, unit)
         if kind == "int":
             if isinstance(raw, bool) or not isinstance(raw, int):
                 raise bad(f"must be an integer, got {raw!r}")
@@ -484,12 +490,23 @@ SIMULATION_SCHEMA: dict[str, tuple] = {
     "load_viscous": ("float", ">=0", 0.0, "N m s/rad"),
     "load_quadratic": ("float", ">=0", 0.0, "N m s2/rad2"),
     "initial_rpm": ("float", ">=0", 0.0, "rpm, torque profile start"),
-    "modes": ("int", ">=0", 0, "modes per plane of the reduced model, 0 = full model"),
+    "modes": (
+        "int_or_auto",
+        ">=0",
+        0,
+        'modes per plane of the reduced model, 0 = full model, "auto" = those below 2 x order x the top speed',
+    ),
     "method": (
         "str",
         ("auto", "exact", "DOP853", "RK45", "RK23", "Radau", "BDF", "LSODA"),
         "auto",
-        "auto: exact transition at constant speed, else DOP853; or a solve_ivp method",
+        "auto: exact transition at constant speed, Magnus where the speed changes, else solve_ivp; or a solve_ivp method",
+    ),
+    "ivp_method": (
+        "str",
+        ("auto", "DOP853", "RK45", "RK23", "Radau", "BDF", "LSODA"),
+        "auto",
+        "solve_ivp method where method = auto integrates with it: auto picks Radau for a stiff model, else DOP853",
     ),
     "rtol": ("float", (0.0, 1.0), 1e-7, "relative tolerance"),
     "atol": ("float", ">0", None, "absolute tolerance (default scaled from the static response)"),
@@ -606,7 +623,7 @@ def run_settings(scenario: Scenario) -> RunSettings:
             raise rd.error(f"simulation.{key}", f"does not apply to profile = {profile!r}")
 
     half = 2 * (sum(e.subdivisions for e in scenario.rotor.elements) + 1)
-    if f["modes"] > half:
+    if f["modes"] != "auto" and f["modes"] > half:
         raise rd.error("simulation.modes", f"must be 0 (full model) .. {half} for this mesh, got {f['modes']}")
 
     nodes = None
@@ -633,9 +650,9 @@ def run_settings(scenario: Scenario) -> RunSettings:
             forces.append(Force(g["node"], g["fy"], g["fz"]))
     gravity = scenario.gravity if f["gravity"] else (0.0, 0.0)
     loads = Loads(gravity=gravity, unbalance=f["unbalance"], forces=tuple(forces))
-    solver = SolverSettings(method=f["method"], rtol=f["rtol"], atol=f["atol"], segment=f["segment"])
+    solver = SolverSettings(method=f["method"], rtol=f["rtol"], atol=f["atol"], segment=f["segment"], ivp_method=f["ivp_method"])
     if not scenario.rotor.bearings or not all(b.is_isotropic for b in scenario.rotor.bearings):
-        if f["modes"] and scenario.rotor.bearings:
+        if f["modes"] not in (0, "auto") and scenario.rotor.bearings:
             raise rd.error("simulation.modes", "the reduced model needs isotropic bearings; use modes = 0")
     return RunSettings(kin, f["duration"], f["sample_rate"], f["modes"], loads, solver, f["initial"], f["amplitude_limit"], nodes)
 

@@ -1,4 +1,4 @@
-"""Step-by-step driving of the simulator, for co-simulation (the FMU) and control loops.
+"""Step-by-step driving of the time-integration core, for co-simulation (the FMU) and control loops.
 
 Between two communication points the inputs are held: in kinematic mode the speed
 follows Ω(t) = Ω_k + Ω̇_k (t − t_k) with θ integrated exactly, so the Ω̇ terms are
@@ -7,27 +7,21 @@ staircase of speeds: each step then has Ω̇ = 0 and the jumps excite nothing th
 the Ω̇ terms, but the unbalance force jumps); in torque mode the spin speed is a
 state driven by the held drive torque.  External forces (stationary frame) are held.
 
-How a step is integrated (``method="exact"``, the default, isotropic bearings)
--------------------------------------------------------------------------------
-Within a step the equation of :mod:`rotorsim.simulate` is linear in x = (q, q̇)
-with held inputs, and its loads are constants or turn with θ:
+How a step is integrated (``method="exact"``, the default, isotropic bearings; see
+docs/time-integration.md):
 
-    ẋ = A(Ω, Ω̇) x + b(Ω, Ω̇) + B_r (g_c cos θ + g_s sin θ),
-
-where B_r holds M⁻¹ times the gravity and force load vectors and (g_c, g_s) their
-stationary-frame coefficients.  cos θ and sin θ obey a linear ODE themselves
-(ċ = −Ω s, ṡ = Ω c), so the augmented state (x, load states) is linear too:
-
-* Ω̇ = 0 (constant speed): the augmented matrix is constant and the step is the
-  exact discrete transition expm(𝒜 h) (Van Loan), cached per (Ω, h, basis); the
-  load coefficients stay outside the cached matrix, so any held forces reuse it.
-* Ω̇ ≠ 0 (kinematic ramp, torque drive): a fourth-order Magnus step with two Gauss
-  points on the compact augmented matrix (x, cos θ, sin θ, 1), in sub-steps of at
-  most ``max_substep``; in torque mode (θ, Ω) are integrated first with classical
-  RK4 through the Gauss points (the spin does not depend on the lateral motion).
+* Ω̇ = 0: the exact transition expm(𝒜 h) of the augmented system, cached per (Ω, h);
+  a staircase of new speeds takes the exact maps interpolated in speed instead;
+* Ω̇ ≠ 0 held (kinematic ramp) or a held drive torque: Magnus step maps interpolated in
+  the speed at the step's start (:class:`rotorsim.timedomain.propagators.SpeedInterpolated`),
+  fitted once per (h, Ω̇) or (h, torque) to the solver's rtol, so that a step is two
+  small products; in torque mode (θ, Ω) are advanced by the same RK4 sub-steps the maps
+  assume (the spin does not depend on the lateral motion);
+* an Ω̇ or torque input that changes at every step: direct Magnus steps (error-controlled
+  sub-steps, one exponential each).
 
 ``method="solve_ivp"`` keeps the reference path: one solve_ivp call per step.
-Anisotropic bearings (periodic coefficients) always use it.
+Anisotropic bearings and forces given as functions always use it.
 
 The reduced model's basis is checked for a refresh at the same instants as
 :func:`rotorsim.simulate.simulate` checks it (every ``refresh_interval`` s, the
@@ -41,183 +35,34 @@ import math
 from collections import OrderedDict
 
 import numpy as np
-import scipy.linalg
 
-from .profiles import SpeedTable, TorqueDrive
-from .simulate import Force, Loads, Simulator, SolverSettings, _Recorder, default_atol
+from .profiles import SpeedTable, TorqueDrive, friction_torque
 from .system import System
+from .timedomain.equations import stationary_loads
+from .timedomain.model import TimeDomainModel, spin_velocity
+from .timedomain.output import OutputMap, load_coefficients
+from .timedomain.propagators import (
+    MAX_SUBSTEPS,
+    Augmented,
+    Ramp,
+    SpeedInterpolated,
+    TooStiff,
+    Torque,
+    expm_taylor,
+    fold,
+    weighted_max,
+)
+from .timedomain.settings import Force, Loads, SolverSettings
 
-_GAUSS = (0.5 - math.sqrt(3.0) / 6.0, 0.5 + math.sqrt(3.0) / 6.0)
-_MAGNUS_C = math.sqrt(3.0) / 12.0
 METHODS = ("exact", "solve_ivp")
-_TAYLOR = [1.0 / math.factorial(k) for k in range(17)]
-_PS_COEFFS = np.array([_TAYLOR[4 * k : 4 * k + 4] for k in range(4)])
+#: Width (rad/s) of the speed cells the step maps are fitted on (each may be halved by the fit),
+#: and the Chebyshev degree of a cell (the general rotor needs 8 terms on a cell at rtol 1e-8).
+CELL = 512.0
+CELL_DEGREE = 10
+#: What the last step held (saved with the state, so that a restored step takes the same path).
+HELD_NONE, HELD_SPEED, HELD_ACCEL, HELD_TORQUE = 0, 1, 2, 3
 
-
-def expm_taylor(X: np.ndarray) -> np.ndarray:
-    """exp(X) by scaling and squaring of the degree-16 Taylor polynomial (matrix products only).
-
-    After scaling to ‖X/2^s‖₁ ≤ 1 the truncation error is below 1/17! ≈ 3e-15, as
-    accurate as scipy's Padé expm here and faster for the small matrices of a step
-    (no LU solve, whose LAPACK call dominates at this size, and fewer array calls).
-    """
-    N = X.shape[0]
-    norm = float(np.abs(X).sum(axis=0).max())
-    s = max(0, math.ceil(math.log2(norm))) if norm > 1.0 else 0
-    powers = np.empty((4, N, N))
-    powers[0] = np.eye(N)
-    Y = powers[1]
-    np.multiply(X, 0.5**s, out=Y)
-    np.matmul(Y, Y, out=powers[2])
-    np.matmul(powers[2], Y, out=powers[3])
-    Y4 = powers[2] @ powers[2]
-    # Paterson-Stockmeyer in Y⁴: B_k = c_k I + c_{k+1} Y + c_{k+2} Y² + c_{k+3} Y³ (one product),
-    # then (((B12 + c16 Y⁴) Y⁴ + B8) Y⁴ + B4) Y⁴ + B0.
-    B = (_PS_COEFFS @ powers.reshape(4, -1)).reshape(4, N, N)
-    E = B[3] + _TAYLOR[16] * Y4
-    for k in (2, 1, 0):
-        E = E @ Y4
-        E += B[k]
-    for _ in range(s):
-        E = E @ E
-    return E
-
-
-class _ExactPropagator:
-    """The linear-in-a-step form of one set of coordinates: blocks of A, load matrices, caches.
-
-    Rotating-frame loads: gravity g_Y L_Y + g_Z L_Z and forces (F_Y, F_Z) at the force
-    nodes, each a column of ``Br`` with coefficients g_c cos θ + g_s sin θ.
-    """
-
-    def __init__(self, sim: Simulator, c, force_nodes: tuple[int, ...], cache_size: int = 64):
-        n = c.n
-        self.n, self.c = n, c
-        Mi = c.Mi
-        self.MK, self.MD, self.MN, self.MH = -Mi @ c.K, -Mi @ c.D, Mi @ c.N, -Mi @ c.H
-        self.MC, self.MG = -Mi @ c.C, -Mi @ c.G
-        u, v, ly, lz = c.loads.T
-        self.MU, self.MV = Mi @ u, Mi @ v
-        cols = [Mi @ ly, Mi @ lz]
-        for node in force_nodes:
-            dofs = sim.system.user_node_dofs(node)[[0, 2]]
-            MiP = Mi @ c.P[dofs].T  # (n, 2): forces along rotating Y and Z
-            cols += [MiP[:, 0], MiP[:, 1]]
-        self.Br = np.column_stack(cols)  # (n, mr), acceleration rows only
-        self.mr = self.Br.shape[1]
-        self.cache_size = cache_size
-        self._cache: OrderedDict = OrderedDict()
-        # Balancing frequency of the Magnus exponential: sqrt of the largest stiffness/mass ratio.
-        self.velocity_scale = math.sqrt(max(float(np.abs(self.MK).sum(axis=1).max()), 1.0))
-        size = 2 * n + 3
-        self._template = np.zeros((size, size))
-        self._template[:n, n : 2 * n] = self.velocity_scale * np.eye(n)
-
-    # -- matrices ----------------------------------------------------------------------------
-    def lower(self, speed: float, accel: float) -> tuple[np.ndarray, np.ndarray]:
-        """Acceleration rows of A: (∂a/∂q, ∂a/∂q̇) at (Ω, Ω̇)."""
-        return self.MK + speed * self.MD + speed * speed * self.MN + accel * self.MH, self.MC + speed * self.MG
-
-    def _constant_speed(self, speed: float, h: float, ub: float):
-        key = (speed, h, ub)
-        hit = self._cache.get(key)
-        if hit is not None:
-            self._cache.move_to_end(key)
-            return hit
-        n, mr = self.n, self.mr
-        size = 2 * n + 1 + 2 * mr
-        Aug = np.zeros((size, size))
-        Kq, Cv = self.lower(speed, 0.0)
-        Aug[:n, n : 2 * n] = np.eye(n)
-        Aug[n : 2 * n, :n] = Kq
-        Aug[n : 2 * n, n : 2 * n] = Cv
-        Aug[n : 2 * n, 2 * n] = ub * speed * speed * self.MU
-        i_c, i_s = 2 * n + 1, 2 * n + 1 + mr
-        Aug[n : 2 * n, i_c:i_s] = self.Br
-        Aug[i_c:i_s, i_s:] = -speed * np.eye(mr)
-        Aug[i_s:, i_c:i_s] = speed * np.eye(mr)
-        E = scipy.linalg.expm(Aug * h)
-        # One matrix acting on (x, 1, a, b): x(h) = Φ x + ψ + Ψ_c a + Ψ_s b.
-        T = E[: 2 * n, :].copy()
-        self._cache[key] = T
-        if len(self._cache) > self.cache_size:
-            self._cache.popitem(last=False)
-        return T
-
-    # -- steps -------------------------------------------------------------------------------
-    def step_constant(self, x: np.ndarray, speed: float, angle: float, h: float, ub: float, gc: np.ndarray, gs: np.ndarray):
-        """Exact step at constant Ω from x with rotating-load coefficients (g_c, g_s)."""
-        T = self._constant_speed(speed, h, ub)
-        c0, s0 = math.cos(angle), math.sin(angle)
-        a = gc * c0 + gs * s0
-        b = gc * s0 - gs * c0
-        return T @ np.concatenate((x, (1.0,), a, b))
-
-    def step_magnus(self, x: np.ndarray, angle: float, h: float, ub: float, gc, gs, kin1, kin2) -> np.ndarray:
-        """Fourth-order Magnus step; kin1, kin2 = (Ω, Ω̇) at the two Gauss points.
-
-        The exponential is taken in balanced coordinates (q, q̇/ω_s) with ω_s ≈ the
-        highest natural frequency, so that its norm is ≈ ω_max h instead of ω_max² h.
-        """
-        n, w_s = self.n, self.velocity_scale
-        bc, bs = (self.Br @ gc) / w_s, (self.Br @ gs) / w_s
-
-        def aug(speed, accel):
-            A = self._template.copy()
-            Kq, Cv = self.lower(speed, accel)
-            A[n : 2 * n, :n] = Kq / w_s
-            A[n : 2 * n, n : 2 * n] = Cv
-            A[n : 2 * n, 2 * n] = bc
-            A[n : 2 * n, 2 * n + 1] = bs
-            A[n : 2 * n, 2 * n + 2] = (ub / w_s) * (speed * speed * self.MU + accel * self.MV)
-            A[2 * n, 2 * n + 1] = -speed
-            A[2 * n + 1, 2 * n] = speed
-            return A
-
-        A1, A2 = aug(*kin1), aug(*kin2)
-        Om = (0.5 * h) * (A1 + A2) + (_MAGNUS_C * h * h) * (A2 @ A1 - A1 @ A2)
-        w0 = np.concatenate((x[:n], x[n:] / w_s, (math.cos(angle), math.sin(angle), 1.0)))
-        w = expm_taylor(Om) @ w0
-        return np.concatenate((w[:n], w[n : 2 * n] * w_s))
-
-
-class _OutputMap:
-    """The rows of q and q̇ the outputs need, for one set of coordinates (same formulas as the recorder)."""
-
-    def __init__(self, c, recorder: _Recorder):
-        self.c = c
-        ns, nb = len(recorder.iy), len(recorder.bearing_dofs)
-        rows = np.concatenate([recorder.iy, recorder.iz] + [np.asarray(d[:2]) for d in recorder.bearing_dofs]).astype(int)
-        self.ns, self.nb = ns, nb
-        P = np.eye(c.system.ndof) if c.basis is None else c.basis
-        self.Pq = P[rows]
-        self.Pv = P[rows[2 * ns :]]
-        self.residual = None if c.residual is None else c.residual[rows]
-        self.coeffs = [(Ks, Cs) for Ks, Cs in recorder.bearing_coeffs]
-
-    def __call__(self, x: np.ndarray, speed: float, accel: float, angle: float, ub: float, gravity, forces=()) -> tuple:
-        n = self.c.n
-        ct, st = math.cos(angle), math.sin(angle)
-        q = self.Pq @ x[:n]
-        if self.residual is not None:
-            gy, gz = gravity
-            coeffs = [ub * speed * speed, ub * accel, gy * ct + gz * st, gz * ct - gy * st]
-            for fy, fz in forces:  # the external forces resolved in R, as in the recorder
-                coeffs += [ct * fy + st * fz, -st * fy + ct * fz]
-            q = q + self.residual @ np.array(coeffs)
-        v = self.Pv @ x[n : 2 * n]
-        ns = self.ns
-        qy, qz = q[:ns], q[ns : 2 * ns]
-        y, z = ct * qy - st * qz, st * qy + ct * qz
-        fy, fz = np.zeros(self.nb), np.zeros(self.nb)
-        for j, (Ks, Cs) in enumerate(self.coeffs):
-            Y, Z = q[2 * ns + 2 * j], q[2 * ns + 2 * j + 1]
-            dY, dZ = v[2 * j] - speed * Z, v[2 * j + 1] + speed * Y
-            ys, zs = ct * Y - st * Z, st * Y + ct * Z
-            vys, vzs = ct * dY - st * dZ, st * dY + ct * dZ
-            fy[j] = -(Ks[0, 0] * ys + Ks[0, 1] * zs + Cs[0, 0] * vys + Cs[0, 1] * vzs)
-            fz[j] = -(Ks[1, 0] * ys + Ks[1, 1] * zs + Cs[1, 0] * vys + Cs[1, 1] * vzs)
-        return y, z, fy, fz
+__all__ = ["METHODS", "RotorStepper", "expm_taylor"]
 
 
 class RotorStepper:
@@ -237,17 +82,16 @@ class RotorStepper:
     sensor_nodes : sequence of int
         1-based nodes whose stationary displacements are reported.
     solver : SolverSettings
-        Used by ``method="solve_ivp"``; its ``segment`` is the default refresh interval.
+        ``rtol`` is the tolerance of the fast propagators' fits and of solve_ivp; its
+        ``segment`` is the default refresh interval.
     method : {"exact", "solve_ivp"}
         How a step is integrated (see the module docstring).
     refresh_interval : float or None
         Reduced model: simulated time between checks of the basis speed (s); None takes
         ``solver.segment`` as :func:`rotorsim.simulate.simulate` does, 0 checks every step.
     max_substep : float or None
-        Longest Magnus sub-step when the speed changes within a step (s).  None takes
-        0.5 ms for a reduced model and 0.25 ms for the full one: the Magnus error goes as
-        h⁴, and these keep the general rotor's run-ups within 1e-7 .. 3e-7 of simulate()
-        at rtol 1e-12 (tests/test_fmu_stepper.py).
+        Longest Magnus sub-step (s) when the speed changes within a step; None leaves the
+        number of sub-steps to the error control alone.
     unbalance_scale : float
         Factor on the unbalance loads (U, V are linear in the eccentricities).
     """
@@ -273,28 +117,27 @@ class RotorStepper:
             raise ValueError(f"drive must be 'kinematic' or 'torque', got {drive!r}")
         if method not in METHODS:
             raise ValueError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
-        if max_substep is None:
-            max_substep = 5e-4 if modes else 2.5e-4
-        if not max_substep > 0:
+        if max_substep is not None and not max_substep > 0:
             raise ValueError(f"max_substep must be > 0 s, got {max_substep}")
         self.system, self.drive = system, drive
         self.loads = loads
         self.load_model = (load_torque, load_viscous, load_quadratic)
-        self.sim = Simulator(system, modes=modes, loads=loads, solver=solver)
-        if not math.isfinite(unbalance_scale):
-            raise ValueError(f"unbalance_scale must be finite, got {unbalance_scale}")
-        self.sim.unbalance_factor *= float(unbalance_scale)
+        self.model = TimeDomainModel(system, modes=modes, loads=loads, solver=solver, unbalance_scale=unbalance_scale)
         self.sensor_nodes = tuple(sensor_nodes or system.user_nodes)
-        self.recorder = _Recorder(system, self.sensor_nodes, loads, self.sim)
-        self.method = method if not self.sim._aniso else "solve_ivp"
+        self.method = method if self.model.fast_allowed() else "solve_ivp"
         self.refresh_interval = solver.segment if refresh_interval is None else float(refresh_interval)
-        self.max_substep = float(max_substep)
+        self.max_substep = None if max_substep is None else float(max_substep)
         self.force_nodes = tuple(f.node for f in loads.forces)
         #: Speed (rad/s) that scales the default absolute tolerance (the largest expected).
         self.reference_speed = 1000.0
         self._atol: dict = {}
-        self._propagators: dict = {}
-        self._outmap: _OutputMap | None = None
+        self._aug: Augmented | None = None
+        self._outmap: OutputMap | None = None
+        self._interp: OrderedDict = OrderedDict()
+        self._held = (HELD_NONE, 0.0)
+        self._loads_key = None
+        self._folded: OrderedDict = OrderedDict()
+        self._torque_drive: Torque | None = None
         self.reset()
 
     # -- state ---------------------------------------------------------------------------
@@ -317,26 +160,32 @@ class RotorStepper:
         self.t, self.speed, self.angle = 0.0, float(speed), float(angle)
         self.drive_torque = 0.0 if drive_torque is None else float(drive_torque)
         if self.drive == "torque":
-            self.accel = self._spin_torque(self.speed) / self.sim.polar_inertia
+            self.accel = self._spin_torque(self.speed) / self.model.polar_inertia
         else:
             self.accel = float(acceleration)
-        self.sim.coords = None
-        self._propagators = {}
+        self.model.coords = None
         self._checked = 0
-        c = self.sim._coords_for(self.speed)
+        self._held = (HELD_NONE, 0.0)
+        c = self.model.coordinates(self.speed)
         if initial == "rest":
             q, v = np.zeros(self.system.ndof), np.zeros(self.system.ndof)
         elif initial == "sag":
-            q = np.linalg.solve(self.system.K, self.system.gravity_load(angle, self.loads.gravity))
-            v = self.speed * np.concatenate([q[self.system.half :], -q[: self.system.half]])
+            q = self.model.static_sag(angle)
+            v = self.speed * spin_velocity(q, self.system.half)
         else:
-            q, v = self.sim.steady_state(self.speed, self.angle, self.accel)
+            q, v = self.model.steady_state(self.speed, self.angle, self.accel)
         self.x = np.concatenate([c.project(q), c.project(v)])
         self._forces = {f.node: (f.fy, f.fz) for f in self.loads.forces}
+        self._loads_key = None
+
+    @property
+    def sim(self) -> TimeDomainModel:
+        """The time-domain model (coordinates, solve_ivp) this stepper drives."""
+        return self.model
 
     def get_state(self) -> dict:
         """Everything needed to restore this instant exactly (the basis included)."""
-        c = self.sim.coords
+        c = self.model.coords
         return {
             "t": self.t,
             "speed": self.speed,
@@ -348,17 +197,20 @@ class RotorStepper:
             "forces": dict(self._forces),
             "drive_torque": self.drive_torque,
             "checked": self._checked,
+            "held": self._held,
         }
 
     def set_state(self, state: dict) -> None:
         self.t, self.speed, self.angle, self.accel = state["t"], state["speed"], state["angle"], state["accel"]
         self.x = np.array(state["x"], dtype=float)
-        self.sim.coords = state["coords"]
+        self.model.coords = state["coords"]
         self._forces = dict(state["forces"])
+        self._loads_key = None
         self.drive_torque = state["drive_torque"]
         self._checked = int(
             state.get("checked", math.floor(self.t / self.refresh_interval + 1e-9) if self.refresh_interval else 0)
         )
+        self._held = tuple(state.get("held", (HELD_NONE, 0.0)))
 
     @staticmethod
     def state_to_bytes(state: dict) -> bytes:
@@ -372,6 +224,7 @@ class RotorStepper:
                 state["basis_speed"],
                 state["drive_torque"],
                 state.get("checked", 0),
+                *state.get("held", (HELD_NONE, 0.0)),
             ]
         )
         forces = np.array([[k, *v] for k, v in sorted(state["forces"].items())], dtype=float).reshape(-1, 3)
@@ -387,15 +240,15 @@ class RotorStepper:
         if arr.size < 3:
             raise ValueError("serialized state is too short")
         nx, nf, nh = int(arr[0]), int(arr[1]), int(arr[2])
-        if arr.size != 3 + nh + nx + 3 * nf or nh != 7:
+        if arr.size != 3 + nh + nx + 3 * nf or nh != 9:
             raise ValueError("serialized state is damaged or from another version")
-        t, speed, angle, accel, basis_speed, torque, checked = arr[3 : 3 + nh]
+        t, speed, angle, accel, basis_speed, torque, checked, held_kind, held_value = arr[3 : 3 + nh]
         x = arr[3 + nh : 3 + nh + nx]
         forces = arr[3 + nh + nx :].reshape(nf, 3)
         if {int(k) for k in forces[:, 0]} != set(self._forces):
             raise ValueError("serialized state has other force nodes than this model")
-        self.sim.coords = None
-        c = self.sim._coords_for(basis_speed)
+        self.model.coords = None
+        c = self.model.coordinates(basis_speed)
         if 2 * c.n != nx:
             raise ValueError("serialized state does not match this model")
         self.set_state(
@@ -409,6 +262,7 @@ class RotorStepper:
                 "forces": {int(k): (fy, fz) for k, fy, fz in forces},
                 "drive_torque": float(torque),
                 "checked": int(checked),
+                "held": (int(held_kind), float(held_value)),
             }
         )
 
@@ -418,13 +272,14 @@ class RotorStepper:
             raise KeyError(f"node {node} takes no force input; force nodes: {sorted(self._forces)}")
         if not (math.isfinite(fy) and math.isfinite(fz)):
             raise ValueError(f"force at node {node} must be finite, got ({fy}, {fz}) N")
-        self._forces[node] = (float(fy), float(fz))
+        if self._forces[node] != (float(fy), float(fz)):
+            self._forces[node] = (float(fy), float(fz))
+            self._loads_key = None  # the folded maps hold the loads: fold again
 
     def _spin_torque(self, speed: float) -> float:
         """Net torque on the spin (N m), as :meth:`rotorsim.profiles.TorqueDrive.torque`."""
         T0, c1, c2 = self.load_model
-        friction = T0 * (math.copysign(1.0, speed) if speed != 0 else 0.0)
-        return self.drive_torque - friction - c1 * speed - c2 * speed * abs(speed)
+        return self.drive_torque - friction_torque(T0, speed, self.drive_torque) - c1 * speed - c2 * speed * abs(speed)
 
     def step(
         self, dt: float, *, speed: float | None = None, acceleration: float = 0.0, drive_torque: float | None = None
@@ -441,7 +296,12 @@ class RotorStepper:
                 raise ValueError(f"drive torque must be finite, got {drive_torque}")
             self.drive_torque = float(drive_torque)
         if self.method == "exact":
-            self._step_exact(dt, speed, acceleration)
+            try:
+                self._step_fast(dt, speed, acceleration)
+            except TooStiff:
+                # Too stiff for Magnus steps of this length: the general integrator from here on.
+                self.method = "solve_ivp"
+                self._step_solve_ivp(dt, speed, acceleration)
         else:
             self._step_solve_ivp(dt, speed, acceleration)
         self._check_refresh(self.speed)
@@ -452,136 +312,205 @@ class RotorStepper:
         simulate() checks at t = k × segment before recording the sample at t, so the
         check follows the step that reaches t and the outputs at t are in the new basis.
         """
-        if not self.sim.modes:
+        if not self.model.modes:
             return
         if self.refresh_interval > 0:
             k = math.floor(self.t / self.refresh_interval + 1e-9)
             if k <= self._checked:
                 return
             self._checked = k
-        self._maybe_refresh(speed)
+        c = self.model.coords
+        self.x = TimeDomainModel.rebase(self.x, c, self.model.coordinates(speed))
 
     def _step_solve_ivp(self, dt: float, speed, acceleration) -> None:
         t0, t1 = self.t, self.t + dt
-        sim = self.sim
-        sim.loads = dataclasses.replace(self.loads, forces=tuple(Force(k, *v) for k, v in sorted(self._forces.items())))
-        n = sim.coords.n
+        model = self.model
+        model.loads = dataclasses.replace(self.loads, forces=tuple(Force(k, *v) for k, v in sorted(self._forces.items())))
+        n = model.coords.n
         if self.drive == "kinematic":
             kin = SpeedTable((t0, t1), (speed, speed + acceleration * dt), angle0=self.angle)
             x0 = self.x[: 2 * n]
         else:
             T0, c1, c2 = self.load_model
-            kin = TorqueDrive(self.drive_torque, T0, c1, c2, polar_inertia=sim.polar_inertia)
+            kin = TorqueDrive(
+                self.drive_torque,
+                T0,
+                c1,
+                c2,
+                initial_speed=self.speed,
+                initial_angle=self.angle,
+                polar_inertia=model.polar_inertia,
+            )
             x0 = np.concatenate([self.x[: 2 * n], [self.angle, self.speed]])
-        atol = sim.solver.atol
+        atol = model.solver.atol
         if atol is None:
-            atol = self._atol.get(id(sim.coords))
+            atol = self._atol.get(id(model.coords))
             if atol is None:
-                probe = SpeedTable.constant(max(abs(self.speed), self.reference_speed))
-                atol = default_atol(sim, probe, sim.solver.rtol)
+                # 1e-3 of simulate()'s floor: a fresh start of the error control every step lets the
+                # absolute floor dominate (over 120 steps at rtol 1e-11: 1.2e-7 of the orbit with the
+                # same floor as simulate(), 6e-10 with this one, tests/test_time_domain_propagators.py).
+                atol = 1e-3 * model.default_atol(max(abs(self.speed), self.reference_speed), model.solver.rtol)
                 if self.drive == "torque":
                     atol = np.concatenate([atol, [1e-9, 1e-9]])
-                self._atol = {id(sim.coords): atol}
-        sol = sim.advance(t0, t1, x0, kin, atol=atol)
+                self._atol = {id(model.coords): atol}
+        sol = model.integrate(t0, t1, x0, kin, atol=atol)
         if not sol.success or not np.all(np.isfinite(sol.y[:, -1])):
             raise RuntimeError(f"integration failed at t = {t0:.6g} s: {sol.message}")
         xe = sol.y[:, -1]
         self.x = xe[: 2 * n]
         if self.drive == "kinematic":
-            self.speed, self.accel, self.angle = kin.state(t1)
+            self.speed, _, self.angle = kin.state(t1)
+            self.accel = acceleration  # the held input (the table holds its end speed after t1)
         else:
             self.angle, self.speed = float(xe[2 * n]), float(xe[2 * n + 1])
-            self.accel = kin.torque(t1, self.speed) / sim.polar_inertia
+            self.accel = kin.torque(t1, self.speed) / model.polar_inertia
         self.t = t1
 
-    def _propagator(self) -> _ExactPropagator:
-        c = self.sim.coords
-        p = self._propagators.get(id(c))
-        if p is None or p.c is not c:
-            p = _ExactPropagator(self.sim, c, self.force_nodes)
-            self._propagators = {id(c): p}
-        return p
+    # -- the fast propagators -----------------------------------------------------------------
+    def _augmented(self) -> Augmented:
+        c = self.model.coords
+        if self._aug is None or self._aug.c is not c:
+            self._aug = Augmented(c, self.model.unbalance)
+            self._interp = OrderedDict()
+        return self._aug
 
-    def _load_coefficients(self) -> tuple[np.ndarray, np.ndarray]:
-        """(g_c, g_s) of the rotating-frame loads: gravity, then (F_Y, F_Z) per force node."""
-        gy, gz = self.loads.gravity
-        gc, gs = [gy, gz], [gz, -gy]
-        for node in self.force_nodes:
-            fy, fz = self._forces[node]
-            gc += [fy, fz]
-            gs += [fz, -fy]
-        return np.array(gc), np.array(gs)
+    def _held_loads(self) -> tuple[np.ndarray, np.ndarray]:
+        """(g_c, g_s) of the held gravity and forces (made again when a force input changes)."""
+        if self._loads_key is None:
+            self._loads_key = tuple(self._forces[node] for node in self.force_nodes)
+            self._gcs = stationary_loads(self.loads.gravity, list(self._loads_key))
+            self._folded = OrderedDict()
+        return self._gcs
 
-    def _step_exact(self, dt: float, speed, acceleration) -> None:
-        p = self._propagator()
-        ub = self.sim.unbalance_factor
-        gc, gs = self._load_coefficients()
-        if self.drive == "kinematic" and acceleration == 0.0:
-            x = p.step_constant(self.x, speed, self.angle, dt, ub, gc, gs)
-            if not np.all(np.isfinite(x)):
-                raise RuntimeError(f"the state is no longer finite after the step at t = {self.t:.6g} s")
-            self.x, self.speed, self.accel = x, speed, 0.0
-            self.angle += speed * dt
-            self.t += dt
-            return
-        count = max(1, math.ceil(dt / self.max_substep - 1e-9))
-        h = dt / count
-        x, angle = self.x, self.angle
-        om = speed if self.drive == "kinematic" else self.speed
-        Ip = self.sim.polar_inertia
-        for _ in range(count):
-            if self.drive == "kinematic":
-                a = acceleration
-                kin1 = (om + a * _GAUSS[0] * h, a)
-                kin2 = (om + a * _GAUSS[1] * h, a)
-                x = p.step_magnus(x, angle, h, ub, gc, gs, kin1, kin2)
-                angle += om * h + 0.5 * a * h * h
-                om += a * h
+    def _fold(self, key, T: np.ndarray) -> np.ndarray:
+        """T acting on (x, 1, cos θ, sin θ) for the held loads, cached per key (and loads)."""
+        gc, gs = self._held_loads()
+        hit = self._folded.get(key)
+        if hit is None or hit[0] is not T:
+            hit = self._folded[key] = (T, fold(T, 2 * self.model.coords.n, gc, gs))
+            if len(self._folded) > 64:
+                self._folded.popitem(last=False)
+        return hit[1]
+
+    def _interpolated(self, key, drive, dt: float, speed: float) -> SpeedInterpolated:
+        """The fitted maps of (dt, drive) on the cell of :data:`CELL` rad/s that holds ``speed``."""
+        interp = self._interp.get(key)
+        if interp is None:
+            interp = SpeedInterpolated(
+                self._augmented(), drive, dt, self.model.solver.rtol, degree=CELL_DEGREE, substeps=self._first_substeps(dt)
+            )
+            self._interp[key] = interp
+            if len(self._interp) > 8:
+                self._interp.popitem(last=False)
+        else:
+            self._interp.move_to_end(key)
+        if not interp.contains(speed):
+            interp.fit_cell(speed, CELL)
+        return interp
+
+    def _first_substeps(self, dt: float) -> int:
+        return 1 if self.max_substep is None else max(1, math.ceil(dt / self.max_substep - 1e-9))
+
+    def _direct(self, drive, dt: float, speed: float) -> tuple[np.ndarray, int]:
+        """Physical step map (2n × size) of error-controlled Magnus sub-steps, for an input just changed."""
+        aug = self._augmented()
+        weights = aug.error_weights(abs(speed) + 100.0, drive.accel if isinstance(drive, Ramp) else 0.0)
+        m = self._first_substeps(dt)
+
+        def full(mm):
+            starts = drive.starts(np.array([speed]), dt, mm)[0]
+            E = aug.substep_maps(drive, starts, dt / mm)
+            T = E[0]
+            for j in range(1, mm):
+                T = E[j] @ T
+            return T
+
+        T = full(m)
+        while True:
+            if 2 * m > MAX_SUBSTEPS:
+                raise TooStiff(f"more than {MAX_SUBSTEPS} Magnus sub-steps per {dt:g} s step")
+            T2 = full(2 * m)
+            if weighted_max(aug.physical(T - T2), weights) <= 0.5 * self.model.solver.rtol:
+                break
+            T, m = T2, 2 * m
+        return aug.physical(T), m
+
+    def _step_fast(self, dt: float, speed, acceleration) -> None:
+        """One step by the fast propagators; which one depends only on the inputs of this and the last step."""
+        aug = self._augmented()
+        v = np.concatenate((self.x, (1.0, math.cos(self.angle), math.sin(self.angle))))
+        held = self._held
+        if self.drive == "kinematic":
+            if acceleration == 0.0:
+                if held[0] == HELD_SPEED and held[1] != speed:
+                    # The held speed changed since the last step (a staircase): the exact maps
+                    # interpolated in speed rather than one exponential per new speed.
+                    interp = self._interpolated(("staircase", dt), Ramp(0.0), dt, speed)
+                    x = interp.step_folded(self._fold(("staircase", dt), interp.B), v, speed)
+                else:
+                    T = aug.exact(speed, dt)  # constant speed: the cached exact transition
+                    x = self._fold(("exact", speed, dt), T) @ v
+                new_speed, dth = speed, speed * dt
+                self._held = (HELD_SPEED, speed)
             else:
-                # Spin first: RK4 on (θ, Ω) through the Gauss points, then the lateral Magnus step.
-                marks = (0.0, _GAUSS[0] * h, _GAUSS[1] * h, h)
-                th_k, om_k, kins = angle, om, []
-                for lo, hi in zip(marks[:-1], marks[1:]):
-                    th_k, om_k = self._rk4_spin(th_k, om_k, hi - lo, Ip)
-                    kins.append((om_k, self._spin_torque(om_k) / Ip))
-                x = p.step_magnus(x, angle, h, ub, gc, gs, kins[0], kins[1])
-                angle, om = th_k, om_k
-        if not np.all(np.isfinite(x)):
+                drive = Ramp(acceleration)
+                if held == (HELD_ACCEL, acceleration):
+                    key = ("ramp", dt, acceleration)
+                    interp = self._interpolated(key, drive, dt, speed)
+                    x = interp.step_folded(self._fold(key, interp.B), v, speed)
+                else:  # Ω̇ just set: a direct step (a fit pays off once the input is held)
+                    x = self._fold(None, self._direct(drive, dt, speed)[0]) @ v
+                new_speed, dth = speed + acceleration * dt, speed * dt + 0.5 * acceleration * dt * dt
+                self._held = (HELD_ACCEL, acceleration)
+            self.accel = acceleration
+        else:
+            drive = self._torque_drive
+            if drive is None or drive.torque != self.drive_torque or drive.polar_inertia != self.model.polar_inertia:
+                drive = self._torque_drive = Torque(self.drive_torque, self.model.polar_inertia, *self.load_model)
+            if held == (HELD_TORQUE, self.drive_torque):
+                key = ("torque", dt, self.drive_torque)
+                interp = self._interpolated(key, drive, dt, self.speed)
+                x, m = interp.step_folded(self._fold(key, interp.B), v, self.speed), interp.substeps
+            else:
+                T, m = self._direct(drive, dt, self.speed)
+                x = self._fold(None, T) @ v
+            # The spin by one RK4 step through the Gauss points (the maps' own sub-steps differ from it by
+            # O(h⁵ Ω⁽⁵⁾), far below the tolerance; simulate() advances it the same way).
+            new_speed, dth = drive.advance(self.speed, dt, 1)
+            self._held = (HELD_TORQUE, self.drive_torque)
+            self.accel = self._spin_torque(new_speed) / self.model.polar_inertia
+        if not math.isfinite(x.sum()):  # one reduction: an inf or nan anywhere shows in the sum
             raise RuntimeError(f"the state is no longer finite after the step at t = {self.t:.6g} s")
-        self.x, self.angle, self.speed = x, angle, om
-        self.accel = acceleration if self.drive == "kinematic" else self._spin_torque(om) / Ip
+        self.x, self.speed = x, new_speed
+        self.angle += dth
         self.t += dt
 
-    def _rk4_spin(self, theta: float, speed: float, h: float, Ip: float) -> tuple[float, float]:
-        f = self._spin_torque
-        k1 = f(speed) / Ip
-        k2 = f(speed + 0.5 * h * k1) / Ip
-        k3 = f(speed + 0.5 * h * k2) / Ip
-        k4 = f(speed + h * k3) / Ip
-        w1, w2, w3 = speed + 0.5 * h * k1, speed + 0.5 * h * k2, speed + h * k3
-        theta = theta + h / 6.0 * (speed + 2 * w1 + 2 * w2 + w3)
-        return theta, speed + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-
-    def _maybe_refresh(self, speed: float) -> None:
-        c = self.sim.coords
-        c_new = self.sim._coords_for(speed)
-        if c_new is not c:
-            q, v = c.physical(self.x[None, : c.n])[0], c.physical(self.x[None, c.n : 2 * c.n])[0]
-            self.x = np.concatenate([c_new.project(q), c_new.project(v)])
-
     # -- outputs -------------------------------------------------------------------------------
+    def _output_map(self) -> OutputMap:
+        c = self.model.coords
+        om = self._outmap
+        if om is None or om.coords is not c:
+            om = self._outmap = OutputMap(c, self.sensor_nodes, slopes=False)
+        return om
+
+    def _coefficients(self):
+        forces = [self._forces[node] for node in self.force_nodes]
+        return load_coefficients(self.speed, self.accel, self.angle, self.model.unbalance, self.loads.gravity, forces)
+
     def outputs(self) -> dict:
         """Stationary displacements of the sensor nodes (m), bearing forces (N), speed, angle.
 
-        The same formulas as the recorder of :func:`rotorsim.simulate.simulate` (the
-        static correction of a reduced model included), on the needed rows only.
+        The output map of :mod:`rotorsim.timedomain.output` (the static correction of a
+        reduced model included), for one sample.
         """
-        c = self.sim.coords
-        om = self._outmap
-        if om is None or om.c is not c:
-            om = self._outmap = _OutputMap(c, self.recorder)
-        forces = [self._forces[f.node] for f in self.sim.loads.forces]
-        y, z, fy, fz = om(self.x, self.speed, self.accel, self.angle, self.sim.unbalance_factor, self.loads.gravity, forces)
+        om = self._output_map()
+        gc, gs = self._held_loads()
+        key = ("outputs", id(om))
+        hit = self._folded.get(key)
+        if hit is None or hit[0] is not om:
+            hit = self._folded[key] = (om, om.folded(self.model.unbalance, gc, gs))
+        v = np.concatenate((self.x, (self.speed * self.speed, self.accel, math.cos(self.angle), math.sin(self.angle))))
+        y, z, fy, fz = om.sample_folded(hit[1], v, self.speed, self.angle)
         return {
             "t": self.t,
             "speed": self.speed,
@@ -592,29 +521,25 @@ class RotorStepper:
             "bearing_fy": fy,
             "bearing_fz": fz,
             "nodes": self.sensor_nodes,
-            "bearing_nodes": self.recorder.bearing_nodes,
+            "bearing_nodes": tuple(b.node for b in self.system.bearings),
         }
 
     def recorded_outputs(self) -> dict:
-        """:meth:`outputs` through the simulator's recorder (slower; the reference for tests)."""
-        c = self.sim.coords
-        X = self.x[None, :]
-        if self.drive == "torque":
-            X = np.concatenate([X, [[self.angle, self.speed]]], axis=1)
-            kin = TorqueDrive(self.drive_torque, *self.load_model, polar_inertia=self.sim.polar_inertia)
-        else:
-            # The held profile through t: its Ω̇ is the last acceleration input.
-            kin = SpeedTable((self.t, self.t + 1.0), (self.speed, self.speed + self.accel), angle0=self.angle)
-        block = self.recorder.block(c, np.array([self.t]), X, kin, self.drive == "torque")
+        """:meth:`outputs` through the batch recorder's path (the reference for tests)."""
+        om = OutputMap(self.model.coords, self.sensor_nodes)
+        r = om.record(
+            self.x[None, :], np.array([self.speed]), np.array([self.accel]), np.array([self.angle]), self._coefficients()
+        )
+        s = r["stationary"][0]
         return {
             "t": self.t,
             "speed": self.speed,
             "angle": self.angle,
             "acceleration": self.accel,
-            "y": block.stationary.y[0].copy(),
-            "z": block.stationary.z[0].copy(),
-            "bearing_fy": block.bearing_fy[0].copy(),
-            "bearing_fz": block.bearing_fz[0].copy(),
+            "y": s.real.copy(),
+            "z": s.imag.copy(),
+            "bearing_fy": np.asarray(r["fy"][0]).copy(),
+            "bearing_fz": np.asarray(r["fz"][0]).copy(),
             "nodes": self.sensor_nodes,
-            "bearing_nodes": block.bearing_nodes,
+            "bearing_nodes": tuple(b.node for b in self.system.bearings),
         }

@@ -1,7 +1,8 @@
 """The stepper behind the FMU against simulate(), the reference integrator of the same equations.
 
-Reference: :func:`rotorsim.simulate.simulate` with solve_ivp (DOP853) at rtol 1e-11,
-sampled at the communication points.  The stepper integrates each step exactly
+Reference: :func:`rotorsim.simulate.simulate` with solve_ivp (DOP853) at rtol 1e-12,
+sampled at the communication points (the general integrator, not simulate()'s own fast
+propagators, which tests/test_time_domain_propagators.py pins the same way).  The stepper integrates each step exactly
 (constant speed: the matrix exponential of the augmented linear system) or with a
 fourth-order Magnus step (speed changing), so the two agree to the reference's own
 accuracy; the bound 1e-6 relative (to each channel's range) is the issue's.
@@ -62,7 +63,9 @@ def test_stepper_matches_simulate(rotor, case, modes, duration):
     sc, system = rotor
     kin, drive, kw = CASES[case]
     loads = Loads(gravity=sc.gravity, forces=(Force(4, 150.0, -80.0),))
-    ref = simulate(system, kin, duration, modes=modes, loads=loads, solver=SolverSettings(rtol=1e-11), nodes=NODES)
+    ref = simulate(
+        system, kin, duration, modes=modes, loads=loads, solver=SolverSettings(method="DOP853", rtol=1e-12), nodes=NODES
+    )
     _, got = _run(system, loads, kin, duration, modes, drive, **kw)
     for key, want in (
         ("y", ref.stationary.y),

@@ -25,7 +25,8 @@ from rotorsim.assembly import assemble
 from rotorsim.elements.shaft import shaft_matrices
 from rotorsim.model import Bearing, Disk, ModelOptions, Rotor, ShaftElement
 from rotorsim.profiles import SpeedTable
-from rotorsim.simulate import Force, Loads, Simulator, simulate
+from rotorsim.simulate import Force, Loads, simulate
+from rotorsim.timedomain.model import TimeDomainModel
 
 from . import stationary_model as sm
 from .conftest import RPM, STEEL
@@ -43,8 +44,8 @@ def asymmetric_rotor():
 def test_jacobi_balance_under_varying_speed_pins_H():
     system = assemble(asymmetric_rotor())
     profile = SpeedTable((0.0, 0.05, 0.1), (100.0, 600.0, 300.0))
-    sim = Simulator(system, loads=Loads(gravity=(0.0, 0.0), unbalance=False))
-    rhs = sim._rhs(sim._coords_for(0.0), profile)  # the simulator's own right-hand side
+    sim = TimeDomainModel(system, loads=Loads(gravity=(0.0, 0.0), unbalance=False))
+    rhs = sim.rhs(sim.coordinates(0.0), profile)  # the simulator's own right-hand side
     n = system.ndof
     F = np.zeros(n)
     for node in (2, 4):
@@ -110,7 +111,7 @@ def test_constant_stationary_force_gives_static_deflection(modes):
     rotor = dataclasses.replace(rotor, bearings=tuple(Bearing.isotropic(b.node, b.kyy, 2e4) for b in rotor.bearings))
     system = assemble(rotor)
     fy, fz = 500.0, -300.0
-    loads = Loads(gravity=(0.0, 0.0), forces=(Force(4, function=lambda t: (fy, fz)),))
+    loads = Loads(gravity=(0.0, 0.0), forces=(Force(4, fy, fz),))
     # The reduced model carries the static correction of the truncated modes for the force too.
     res = simulate(system, SpeedTable.constant(3000 / RPM), 1.0, sample_rate=200, modes=modes, loads=loads, initial="rest")
     model = sm.build(rotor)

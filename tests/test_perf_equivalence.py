@@ -29,7 +29,8 @@ from rotorsim.analysis.reduction import modal_basis
 from rotorsim.assembly import assemble
 from rotorsim.model import Bearing
 from rotorsim.profiles import SpeedTable
-from rotorsim.simulate import Loads, SolverSettings, _Coordinates, simulate
+from rotorsim.simulate import Loads, SolverSettings, simulate
+from rotorsim.timedomain.equations import Coordinates
 
 from .conftest import RPM
 
@@ -151,7 +152,7 @@ def test_modal_basis_sparse_matches_dense(uniform_fine, monkeypatch, speed_rpm):
 
 def test_full_model_coordinates_are_the_system_matrices(general_fine):
     """Without a basis the coordinates skip the projection Pᵀ A P with P = I: exactly the same."""
-    c = _Coordinates(general_fine, None, 0.0)
+    c = Coordinates(general_fine, None, 0.0)
     P = np.eye(general_fine.ndof)
     for name in "MCGKDNH":
         np.testing.assert_array_equal(getattr(c, name), P.T @ getattr(general_fine, name) @ P)
@@ -162,10 +163,10 @@ def test_full_model_coordinates_are_the_system_matrices(general_fine):
 def test_sparse_reduced_coordinates_match_dense(uniform_fine, monkeypatch):
     speed = 12000.0 / RPM
     basis = modal_basis(uniform_fine, speed, 8)
-    dense = _Coordinates(uniform_fine, basis, speed)
+    dense = Coordinates(uniform_fine, basis, speed)
     monkeypatch.setattr(_sparse, "SPARSE_MIN_DOF", 0)
-    sparse = _Coordinates(uniform_fine, basis, speed)
-    for name in ("M", "C", "G", "K", "D", "N", "H", "loads", "big"):
+    sparse = Coordinates(uniform_fine, basis, speed)
+    for name in ("M", "C", "G", "K", "D", "N", "H", "loads", "MK", "MD", "MN", "MH", "MC", "MG", "Mloads"):
         a, b = getattr(dense, name), getattr(sparse, name)
         np.testing.assert_allclose(b, a, rtol=0, atol=1e-12 * np.max(np.abs(a)), err_msg=name)
     # The residual flexibility is a difference of two static responses of size K⁻¹L: compare on that scale.

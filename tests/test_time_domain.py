@@ -24,7 +24,8 @@ from rotorsim.analysis.stability import growth_rate
 from rotorsim.assembly import assemble
 from rotorsim.model import Bearing
 from rotorsim.profiles import SpeedTable, TorqueDrive
-from rotorsim.simulate import Force, Loads, Simulator, SolverSettings, simulate
+from rotorsim.simulate import Force, Loads, SolverSettings, simulate
+from rotorsim.timedomain.model import TimeDomainModel
 
 from . import stationary_model as sm
 from .conftest import RPM
@@ -38,7 +39,7 @@ def damped_uniform(scenario, c=1e4):
     return assemble(dataclasses.replace(rotor, bearings=tuple(Bearing.isotropic(b.node, b.kyy, c) for b in rotor.bearings)))
 
 
-@pytest.mark.parametrize("method", ["auto", "DOP853"])  # exact transition, and solve_ivp
+@pytest.mark.parametrize("method", ["auto", pytest.param("DOP853", marks=pytest.mark.slow)])  # exact, solve_ivp
 def test_converges_to_harmonic_balance(uniform_scenario, method):
     system = damped_uniform(uniform_scenario)
     speed = 2267.2 / RPM
@@ -102,7 +103,9 @@ def test_runup_rotating_equals_stationary(anisotropic):
     # 0 -> 6000 rpm in 0.2 s (30000 rpm/s, through the first critical speeds), then held.
     profile = SpeedTable.ramp(0.0, 6000 / RPM, 6000 / RPM / 0.2)
     t = np.linspace(0, 0.25, 501)
-    solver = SolverSettings(method="DOP853", rtol=1e-11, atol=1e-16)
+    # The default propagators (Magnus maps for the ramp, the exact transition once held; solve_ivp
+    # for the anisotropic bearing), each pinned to solve_ivp in test_time_domain_propagators.py.
+    solver = SolverSettings(rtol=1e-10)
     res = simulate(system, profile, 0.25, t_eval=t, initial="sag", solver=solver)
     model = sm.build(rotor)
     # Both start from the static sag under gravity alone, at rest.
@@ -116,19 +119,19 @@ def test_runup_rotating_equals_stationary(anisotropic):
 
 def test_jacobi_integral_is_conserved(uniform_system):
     speed = 3000 / RPM
-    sim = Simulator(uniform_system, loads=Loads(gravity=(0.0, 0.0), unbalance=False), solver=TIGHT)
-    sim._coords_for(speed)
+    sim = TimeDomainModel(uniform_system, loads=Loads(gravity=(0.0, 0.0), unbalance=False), solver=TIGHT)
+    sim.coordinates(speed)
     rng = np.random.default_rng(1)
     n = uniform_system.ndof
     x0 = np.concatenate([1e-5 * rng.standard_normal(n), 1e-3 * rng.standard_normal(n)])
-    sol = sim.advance(0.0, 0.1, x0, SpeedTable.constant(speed), t_eval=np.linspace(0, 0.1, 101), atol=1e-14)
+    sol = sim.integrate(0.0, 0.1, x0, SpeedTable.constant(speed), t_eval=np.linspace(0, 0.1, 101), atol=1e-14)
     q, v = sol.y[:n], sol.y[n:]
     K = uniform_system.K - speed**2 * uniform_system.N
     E = 0.5 * np.einsum("it,ij,jt->t", v, uniform_system.M, v) + 0.5 * np.einsum("it,ij,jt->t", q, K, q)
     assert np.ptp(E) < 1e-7 * E[0]
 
 
-@pytest.mark.parametrize("method", ["auto", "DOP853"])
+@pytest.mark.parametrize("method", ["auto", pytest.param("DOP853", marks=pytest.mark.slow)])
 def test_growth_inside_instability_band(uniform_system, method):
     speed = 0.5 * (4368.09 + 4723.59) / RPM
     rate = growth_rate(uniform_system, speed)

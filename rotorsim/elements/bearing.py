@@ -10,8 +10,14 @@ from ..model import Bearing
 J2 = np.array([[0.0, -1.0], [1.0, 0.0]])
 
 
-def stationary_coefficients(bearing: Bearing) -> tuple[np.ndarray, np.ndarray]:
-    """Stationary-frame stiffness K_s (N/m) and damping C_s (N s/m) on (y, z)."""
+def stationary_coefficients(bearing: Bearing, speed: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Stationary-frame stiffness K_s (N/m) and damping C_s (N s/m) on (y, z) at spin speed Ω.
+
+    The one place that gives a bearing's coefficients: the assembly takes them at
+    ``speed = None`` (the nominal ones), the time domain at the current speed (rad/s)
+    wherever :func:`is_speed_dependent` says they change with it.  Today's bearings
+    have constant coefficients, so ``speed`` does not change the result.
+    """
     K = np.array([[bearing.kyy, bearing.kyz], [bearing.kzy, bearing.kzz]])
     C = np.array([[bearing.cyy, bearing.cyz], [bearing.czy, bearing.czz]])
     return K, C
@@ -38,13 +44,22 @@ def rotating_coefficients(bearing: Bearing) -> tuple[np.ndarray, np.ndarray, np.
     return C, K, C @ J2
 
 
-def split_isotropic(bearing: Bearing) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Split K_s and C_s into isotropic parts (commuting with rotations) and the rest.
+def is_speed_dependent(bearing: Bearing) -> bool:
+    """True if :func:`stationary_coefficients` changes with the speed for this bearing.
+
+    The time domain evaluates such bearings at the current speed (and keeps the others'
+    assembled blocks); constant-coefficient bearings return False.
+    """
+    return False
+
+
+def split_isotropic(bearing: Bearing, speed: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Split K_s and C_s at speed Ω into isotropic parts (commuting with rotations) and the rest.
 
     Returns (K_iso, C_iso, K_dev, C_dev); K_iso = ½(K + Jᵀ K J), which keeps the
     form [[a, b], [−b, a]].  The deviatoric part is periodic with 2θ in R.
     """
-    K, C = stationary_coefficients(bearing)
+    K, C = stationary_coefficients(bearing, speed)
     K_iso = 0.5 * (K + J2.T @ K @ J2)
     C_iso = 0.5 * (C + J2.T @ C @ J2)
     return K_iso, C_iso, K - K_iso, C - C_iso
