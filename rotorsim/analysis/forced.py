@@ -54,6 +54,8 @@ class NodeResponse:
     gravity_static_y, gravity_static_z : static sag in the stationary frame (m)
     gravity_2x : amplitude of the twice-per-revolution circle in the stationary frame (m)
     gravity_rotating_y, gravity_rotating_z : 1× amplitudes of Y and Z in R (m)
+    gravity_2x_phase : angle of the 2× circle at θ = 0, arg(A − jB) of Eq. 40 (rad); the
+        convention of :mod:`rotorsim.orders` (p = y + jz ≈ c₂ e^{2jθ})
     """
 
     speed: np.ndarray
@@ -65,6 +67,13 @@ class NodeResponse:
     gravity_2x: np.ndarray
     gravity_rotating_y: np.ndarray
     gravity_rotating_z: np.ndarray
+    gravity_2x_phase: np.ndarray
+
+    def to_dataframe(self):
+        """A pandas DataFrame, one row per speed (needs pandas; see :mod:`rotorsim.tables`)."""
+        from ..tables import response_table, to_dataframe
+
+        return to_dataframe(response_table(self))
 
 
 def _physical(system: System, q: np.ndarray) -> np.ndarray:
@@ -110,7 +119,7 @@ def response_sweep(system: System, speeds, nodes=None, gravity=STANDARD_GRAVITY)
     n_fe = system.n_fe_nodes
     idx = np.array([system.station_fe_node[k - 1] for k in nodes])
     iy, iz = 2 * idx, 2 * n_fe + 2 * idx
-    out = {k: np.zeros((len(speeds), len(nodes))) for k in ("ub", "ph", "sy", "sz", "g2", "ry", "rz")}
+    out = {k: np.zeros((len(speeds), len(nodes))) for k in ("ub", "ph", "sy", "sz", "g2", "ry", "rz", "g2p")}
     if use_sparse(system):
         system.require_isotropic("unbalance response (Eq. 36)")
         unbalance, gravity_ = _sparse_solvers(system)
@@ -132,6 +141,7 @@ def response_sweep(system: System, speeds, nodes=None, gravity=STANDARD_GRAVITY)
         sag = 0.5 * (A + 1j * B)
         out["sy"][i], out["sz"][i] = sag.real, sag.imag
         out["g2"][i] = 0.5 * np.abs(A - 1j * B)
+        out["g2p"][i] = np.angle(A - 1j * B)
         out["ry"][i] = np.abs(qc[iy] + 1j * qs[iy])
         out["rz"][i] = np.abs(qc[iz] + 1j * qs[iz])
-    return NodeResponse(speeds, nodes, out["ub"], out["ph"], out["sy"], out["sz"], out["g2"], out["ry"], out["rz"])
+    return NodeResponse(speeds, nodes, out["ub"], out["ph"], out["sy"], out["sz"], out["g2"], out["ry"], out["rz"], out["g2p"])

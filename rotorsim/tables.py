@@ -1,0 +1,158 @@
+"""Results as tables: named columns for CSV files and pandas DataFrames.
+
+A table is a dict of column name -> 1-D array, all of one length, in SI units with the
+unit in the name (``speed_rad_s``, ``node3_unbalance_amplitude_m``).  The ``--csv`` option
+of the analysis commands writes these tables (with speed columns converted to the unit
+the user picked); ``to_dataframe`` turns one into a pandas DataFrame when pandas is
+installed (pandas is optional: ``pip install pandas``).
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+
+import numpy as np
+
+Table = dict[str, np.ndarray]
+
+
+def _check(table: Table) -> Table:
+    lengths = {len(v) for v in table.values()}
+    if len(lengths) > 1:
+        raise ValueError(f"table columns differ in length: {sorted(lengths)}")
+    return table
+
+
+def whirl_table(modes, frame: str = "rotating") -> Table:
+    """Whirl speeds (rad/s), log decrements and directions of :class:`~rotorsim.analysis.modal.Modes`.
+
+    ``frame`` "rotating": ω_r relative to R and the direction relative to R (Eq. 28);
+    "stationary": the dominant of Ω ± ω_r (Eq. 29) and its direction in S.
+    """
+    if frame == "rotating":
+        w, ld, fwd = modes.whirl_speeds, modes.log_decrements, modes.forward_relative >= 0.5
+    elif frame == "stationary":
+        st = modes.stationary()
+        w, ld, fwd = st.whirl_speeds, st.log_decrements, st.forward
+    else:
+        raise ValueError(f"frame must be 'rotating' or 'stationary', got {frame!r}")
+    return _check(
+        {
+            "mode": np.arange(1, len(w) + 1),
+            "whirl_speed_rad_s": np.asarray(w, dtype=float),
+            "log_decrement": np.asarray(ld, dtype=float),
+            "direction": np.where(np.asarray(fwd), "forward", "backward"),
+        }
+    )
+
+
+def critical_table(critical_speeds) -> Table:
+    """Major critical speeds (rad/s, Eq. 41), numbered from 1."""
+    c = np.asarray(critical_speeds, dtype=float)
+    return {"number": np.arange(1, len(c) + 1), "critical_speed_rad_s": c}
+
+
+def campbell_table(data: dict) -> Table:
+    """:func:`~rotorsim.analysis.modal.campbell` output: one row per spin speed, three columns per mode.
+
+    ``modeK_whirl_speed_rad_s`` is the stationary-frame whirl speed (signed: negative =
+    backward), ``modeK_rotating_whirl_speed_rad_s`` ω_r, ``modeK_log_decrement`` (R).
+    """
+    out = {"speed_rad_s": np.asarray(data["speed_rad_s"], dtype=float)}
+    for k in range(data["stationary_rad_s"].shape[1]):
+        out[f"mode{k + 1}_whirl_speed_rad_s"] = data["stationary_rad_s"][:, k]
+        out[f"mode{k + 1}_rotating_whirl_speed_rad_s"] = data["rotating_rad_s"][:, k]
+        out[f"mode{k + 1}_log_decrement"] = data["log_decrements"][:, k]
+    return _check(out)
+
+
+def stability_table(data: dict) -> Table:
+    """:func:`~rotorsim.analysis.stability.stability_map` output, one row per spin speed."""
+    growth = np.asarray(data["growth_rate_per_s"], dtype=float)
+    return _check(
+        {
+            "speed_rad_s": np.asarray(data["speed_rad_s"], dtype=float),
+            "growth_rate_per_s": growth,
+            "min_log_decrement": np.asarray(data["min_log_decrement"], dtype=float),
+            "unstable": growth > 0,
+        }
+    )
+
+
+def response_table(resp) -> Table:
+    """:class:`~rotorsim.analysis.forced.NodeResponse` (Eqs. 36-40), one row per spin speed."""
+    out = {"speed_rad_s": np.asarray(resp.speed, dtype=float)}
+    fields = (
+        ("unbalance_amplitude_m", resp.unbalance),
+        ("unbalance_phase_rad", resp.unbalance_phase),
+        ("gravity_2x_amplitude_m", resp.gravity_2x),
+        ("gravity_2x_phase_rad", resp.gravity_2x_phase),
+        ("gravity_static_y_m", resp.gravity_static_y),
+        ("gravity_static_z_m", resp.gravity_static_z),
+        ("gravity_rotating_y_amplitude_m", resp.gravity_rotating_y),
+        ("gravity_rotating_z_amplitude_m", resp.gravity_rotating_z),
+    )
+    for j, node in enumerate(resp.nodes):
+        for name, values in fields:
+            out[f"node{node}_{name}"] = values[:, j]
+    return _check(out)
+
+
+def order_table(track) -> Table:
+    """:class:`~rotorsim.orders.OrderTrack`: one row per sample, amplitude and phase per node and order."""
+    from .orders import order_label
+
+    out = {"t_s": track.t, "speed_rad_s": track.speed, "angle_rad": track.angle}
+    for j, node in enumerate(track.nodes):
+        for order in track.orders:
+            lab = order_label(order)
+            out[f"node{node}_amplitude_{lab}_m"] = track.amplitude(order)[:, j]
+            out[f"node{node}_phase_{lab}_rad"] = track.phase(order)[:, j]
+    return _check(out)
+
+
+def simulation_table(result) -> Table:
+    """:class:`~rotorsim.results.SimulationResult`: the columns of ``rotorsim replay --csv``, SI units.
+
+    Names as :func:`rotorsim.mcaplog.csv_columns` (``t``, ``speed``, ``y_3``, ``y_rot_3``,
+    ``fy_2``, ...; units in :mod:`rotorsim.results`).
+    """
+    from .mcaplog import csv_columns
+    from .results import BEARING_VARIABLES, NODE_VARIABLES, VARIABLES
+
+    columns = [np.asarray(getattr(result, name)) for name in VARIABLES]
+    for motion in (result.stationary, result.rotating):
+        columns += [getattr(motion, name)[:, k] for k in range(len(result.nodes)) for name in NODE_VARIABLES]
+    columns += [getattr(result, "bearing_" + name)[:, k] for k in range(len(result.bearing_nodes)) for name in BEARING_VARIABLES]
+    return _check(dict(zip(csv_columns(result.nodes, result.bearing_nodes), columns, strict=True)))
+
+
+def to_dataframe(table: Table):
+    """A pandas DataFrame of ``table`` (raises ImportError naming the package if pandas is missing)."""
+    try:
+        import pandas as pd
+    except ImportError:
+        raise ImportError("DataFrames need pandas: pip install pandas (or rotorsim[test])") from None
+    return pd.DataFrame({k: np.asarray(v) for k, v in table.items()})
+
+
+def write_csv(table: Table, path: str | os.PathLike) -> None:
+    """Write ``table`` as CSV with a header line; floats with 17 significant digits (read back exactly)."""
+    _check(table)
+    names = list(table)
+    cols = [np.asarray(table[k]) for k in names]
+    rows = len(cols[0]) if cols else 0
+
+    def cell(v):
+        if isinstance(v, (bool, np.bool_)):
+            return "true" if v else "false"
+        if isinstance(v, (float, np.floating)):
+            return "" if np.isnan(v) else format(float(v), ".17g")
+        return str(v)
+
+    with open(path, "w", encoding="utf-8", newline="") as f:
+        w = csv.writer(f, lineterminator="\n")
+        w.writerow(names)
+        for i in range(rows):
+            w.writerow([cell(c[i]) for c in cols])
