@@ -13,7 +13,7 @@ import scipy.linalg
 
 from .elements.bearing import rotating_coefficients, split_isotropic
 from .elements.disk import disk_mass_load, disk_matrices, disk_unbalance
-from .elements.shaft import shaft_matrices
+from .elements.shaft import deflection, shaft_matrices
 from .model import Bearing, ModelError, Rotor
 from .system import System
 
@@ -313,3 +313,24 @@ def _polar(rotor: Rotor) -> list[float]:
     out = [d.Ix for d in rotor.disks]
     out += [e.material.density * (e.Iy + e.Iz) * e.length for e in rotor.elements]
     return out
+
+
+def deflected_shape(system: System, q: np.ndarray, points_per_element: int = 8) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Axial positions x (m) and translations Y(x), Z(x) along the shaft for system DOFs ``q``.
+
+    ``q`` are physical DOFs (for a reduced system, map ξ through ``system.basis`` first);
+    real or complex.  Each finite element is sampled at ``points_per_element`` + 1 points
+    with its own shape functions (:func:`rotorsim.elements.shaft.deflection`), the shared
+    end points once.
+    """
+    fe_elements = [fe for element in system.rotor.elements for fe in element.split()]
+    n_fe = system.n_fe_nodes
+    xi = np.linspace(0.0, 1.0, points_per_element + 1)
+    xs, ys, zs = [system.node_x[:1]], [], []
+    for e, element in enumerate(fe_elements):
+        y, z = deflection(element, system.rotor.options, q[element_dofs(e, n_fe)], xi)
+        first = 0 if e == 0 else 1
+        xs.append(system.node_x[e] + xi[1:] * element.length)
+        ys.append(y[first:])
+        zs.append(z[first:])
+    return np.concatenate(xs), np.concatenate(ys), np.concatenate(zs)

@@ -56,6 +56,27 @@ def principal_rotation(theta: float) -> np.ndarray:
     return np.block([[eye * c, -eye * s], [eye * s, eye * c]])
 
 
+def deflection(element: ShaftElement, options: ModelOptions, qe: np.ndarray, xi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Translations (Y, Z) inside one element at ξ = X/ℓ from its DOFs q^e (real or complex).
+
+    Notes
+    -----
+    The element's own interpolation (App. B): in principal axes q_p = Q q^e (Eq. B-3),
+    Y_p = r_y · q_p[:4] with φz, Z_p = r_z · q_p[4:] with φy, turned back by Qᵀ.  Used to
+    draw mode shapes as the finite-element model sees them rather than as straight lines.
+    """
+    mat, L = element.material, element.length
+    kAG = element.shear_factor * element.area * mat.G
+    phi_z = shear_parameter(mat.young_modulus * element.Iz, kAG, L) if options.shear else 0.0
+    phi_y = shear_parameter(mat.young_modulus * element.Iy, kAG, L) if options.shear else 0.0
+    r_y = shape_functions(xi, L, phi_z)[0]
+    r_z = shape_functions(xi, L, phi_y)[0]
+    qp = principal_rotation(element.principal_angle) @ np.asarray(qe)
+    yp, zp = r_y @ qp[:4], r_z @ qp[4:]
+    c, s = np.cos(element.principal_angle), np.sin(element.principal_angle)
+    return c * yp + s * zp, -s * yp + c * zp
+
+
 @dataclass(frozen=True)
 class ShaftMatrices:
     """Element matrices of Eq. (19), 8×8 in q^e, and load vectors, 8-vectors.
