@@ -14,7 +14,10 @@ import numpy as np
 from . import __version__
 from .analysis import RPM
 
-EPILOG = "Speeds on the command line are in rpm. Scenario format: docs/scenario-format.md."
+EPILOG = (
+    "Speeds on the command line and in the output are in rpm, or in rad/s with --units si (JSON keys and CSV "
+    "columns carry the unit). Scenario format: docs/scenario-format.md."
+)
 
 
 class CliError(Exception):
@@ -26,10 +29,92 @@ def _speeds(text: str) -> np.ndarray:
         start, stop, count = text.split(":")
         start, stop, count = float(start), float(stop), int(count)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected START:STOP:COUNT in rpm, e.g. 0:20000:101, got {text!r}") from None
+        raise argparse.ArgumentTypeError(f"expected START:STOP:COUNT, e.g. 0:20000:101, got {text!r}") from None
     if count < 1 or start < 0 or stop < start or not math.isfinite(stop):
         raise argparse.ArgumentTypeError(f"need 0 <= START <= STOP and COUNT >= 1, got {text!r}")
     return np.linspace(start, stop, count)
+
+
+class Units:
+    """The speed unit at the command line's edge: ``rpm`` (default) or ``si`` (rad/s, Hz for frequencies).
+
+    Everything inside is SI.  :meth:`speed` converts rad/s for printing, :meth:`to_si`
+    converts what the user typed, and :meth:`keys` rewrites every speed key of a JSON
+    payload or CSV table (``*_rad_s`` or ``*_rpm``, ``*_rpm_per_s``) into the chosen unit.
+    """
+
+    _SUFFIXES = (
+        ("_rpm_per_s", 1 / RPM, "accel"),
+        ("_rad_s2", 1.0, "accel"),
+        ("_rpm", 1 / RPM, "speed"),
+        ("_rad_s", 1.0, "speed"),
+    )
+
+    def __init__(self, name: str = "rpm"):
+        self.si = name == "si"
+        self.name = "rad/s" if self.si else "rpm"
+        self.factor = 1.0 if self.si else RPM  # rad/s -> shown unit
+        self._suffix = {"speed": "_rad_s" if self.si else "_rpm", "accel": "_rad_s2" if self.si else "_rpm_per_s"}
+
+    def speed(self, value):
+        """rad/s -> the shown unit (arrays and scalars)."""
+        return value * self.factor
+
+    def to_si(self, value):
+        """The shown unit -> rad/s (what the user typed on the command line)."""
+        return value / self.factor
+
+    def key(self, key: str, value):
+        """(key, value) in the shown unit for a speed key; other keys unchanged."""
+        for suffix, to_si, kind in self._SUFFIXES:
+            if key.endswith(suffix):
+                return key[: -len(suffix)] + self._suffix[kind], _scaled(value, to_si * self.factor)
+        return key, value
+
+    def keys(self, obj):
+        """``obj`` (dicts, lists, arrays) with every speed key converted and NaN as None (for JSON)."""
+        if isinstance(obj, dict):
+            return dict(self.key(str(k), self.keys(v)) for k, v in obj.items())
+        if isinstance(obj, (list, tuple)):
+            return [self.keys(v) for v in obj]
+        if isinstance(obj, np.ndarray):
+            return self.keys(obj.tolist())
+        if isinstance(obj, np.generic):
+            obj = obj.item()
+        if isinstance(obj, float) and not math.isfinite(obj):
+            return None
+        return obj
+
+
+def _scaled(value, factor: float):
+    if factor == 1.0 or value is None or isinstance(value, (str, bool)):
+        return value
+    if isinstance(value, (list, tuple)):
+        return [_scaled(v, factor) for v in value]
+    if isinstance(value, np.ndarray):
+        return value * factor if value.dtype.kind in "fiu" else value
+    return value * factor if isinstance(value, (int, float, np.number)) else value
+
+
+def _units(args) -> Units:
+    return Units(getattr(args, "units", "rpm"))
+
+
+def _save_figure(fig, path) -> str:
+    """Write a figure and say where (stderr, so that stdout stays one table or one JSON object)."""
+    fig.savefig(path)
+    print(f"rotorsim: wrote {path}", file=sys.stderr)
+    return str(path)
+
+
+def _write_csv(args, table: dict) -> None:
+    """``--csv FILE``: the command's table (:mod:`rotorsim.tables`) with speeds in the chosen unit."""
+    if getattr(args, "csv", None):
+        from .tables import write_csv
+
+        u = _units(args)
+        write_csv(dict(u.key(k, v) for k, v in table.items()), args.csv)
+        print(f"rotorsim: wrote {args.csv}", file=sys.stderr)
 
 
 def _load(path):
@@ -41,8 +126,9 @@ def _load(path):
 
 
 def _emit(args, payload: dict, table: str) -> None:
+    """Print the text table, or with --json the payload with its speed keys in the chosen unit."""
     if args.json:
-        print(json.dumps(payload))
+        print(json.dumps(_units(args).keys(payload)))
     else:
         print(table)
 
@@ -50,141 +136,186 @@ def _emit(args, payload: dict, table: str) -> None:
 def cmd_whirl(args) -> None:
     from .analysis.modal import whirl
     from .analysis.reduction import reduced
+    from .tables import whirl_table
 
+    u = _units(args)
     scenario, system = _load(args.scenario)
-    speed = args.speed / RPM
+    speed = u.to_si(args.speed)
     if args.modes:
         system.require_isotropic("whirl speed analysis")
         if args.modes > system.half:
             raise CliError(f"--modes must be 1 .. {system.half} for this model, got {args.modes}")
         system = reduced(system, speed, args.modes)
     modes = whirl(system, speed)
-    if args.frame == "rotating":
-        w = modes.whirl_speeds * RPM
-        ld = modes.log_decrements
-        fwd = modes.forward_relative >= 0.5
-        label = "relative to R"
-    else:
-        st = modes.stationary()
-        w, ld, fwd = st.whirl_speeds * RPM, st.log_decrements, st.forward
-        label = "stationary"
-    n = min(args.count, len(w)) if args.count else len(w)
+    table = whirl_table(modes, args.frame)
+    label = "relative to R" if args.frame == "rotating" else "stationary"
+    n = min(args.count, len(table["mode"])) if args.count else len(table["mode"])
+    table = {k: v[:n] for k, v in table.items()}
+    w, ld, direction = table["whirl_speed_rad_s"], table["log_decrement"], table["direction"]
     if args.plot:
         from . import plot
 
-        plot.mode_shapes(
-            system, modes, args.plot, count=min(4, len(modes.whirl_speeds)), title=f"Mode shapes at {args.speed:g} rpm"
+        fig = plot.mode_shapes(
+            system,
+            modes,
+            count=min(4, len(modes.whirl_speeds)),
+            title=f"Mode shapes at {args.speed:g} {u.name}",
+            speed_unit=u.name,
         )
-    rows = [f"{'mode':>4}  {'whirl speed (rpm)':>18}  {'log decrement':>14}  direction ({label})"]
+        _save_figure(fig, args.plot)
+    _write_csv(args, table)
+    hz = f"  {'(Hz)':>10}" if u.si else ""
+    rows = [f"{'mode':>4}  {'whirl speed (' + u.name + ')':>18}{hz}  {'log decrement':>14}  direction ({label})"]
     for i in range(n):
-        rows.append(f"{i + 1:>4}  {w[i]:>18.2f}  {ld[i]:>14.4e}  {'forward' if fwd[i] else 'backward'}")
-    head = f"{scenario.title}: whirl speeds at {args.speed:g} rpm, {args.frame} frame" + (
+        f_hz = f"  {w[i] / (2 * math.pi):>10.3f}" if u.si else ""
+        rows.append(f"{i + 1:>4}  {u.speed(w[i]):>18.2f}{f_hz}  {ld[i]:>14.4e}  {direction[i]}")
+    head = f"{scenario.title}: whirl speeds at {args.speed:g} {u.name}, {args.frame} frame" + (
         f", reduced model r = {args.modes}" if args.modes else ""
     )
-    _emit(
-        args,
-        {
-            "speed_rpm": args.speed,
-            "frame": args.frame,
-            "modes_per_plane": args.modes or None,
-            "whirl_speeds_rpm": [float(x) for x in w[:n]],
-            "log_decrements": [float(x) for x in ld[:n]],
-            "directions": ["forward" if f else "backward" for f in fwd[:n]],
-        },
-        head + "\n" + "\n".join(rows),
-    )
+    payload = {
+        "speed_rad_s": speed,
+        "frame": args.frame,
+        "modes_per_plane": args.modes or None,
+        "whirl_speeds_rad_s": w,
+        "log_decrements": ld,
+        "directions": direction.tolist(),
+    }
+    if u.si:
+        payload["whirl_frequencies_hz"] = w / (2 * math.pi)
+    _emit(args, payload, head + "\n" + "\n".join(rows))
 
 
 def cmd_critical(args) -> None:
     from .analysis.critical import critical_speeds
+    from .tables import critical_table
 
+    u = _units(args)
     scenario, system = _load(args.scenario)
-    crit = critical_speeds(system) * RPM
+    crit = critical_speeds(system)
     n = min(args.count, len(crit)) if args.count else len(crit)
-    rows = [f"{i + 1:>4}  {c:>12.2f}" for i, c in enumerate(crit[:n])]
-    _emit(
-        args,
-        {"critical_speeds_rpm": [float(c) for c in crit[:n]]},
-        f"{scenario.title}: undamped major critical speeds (Eq. 41), rpm\n" + "\n".join(rows),
-    )
+    crit = crit[:n]
+    _write_csv(args, critical_table(crit))
+    rows = [f"{i + 1:>4}  {u.speed(c):>12.2f}" + (f"  {c / (2 * math.pi):>10.3f} Hz" if u.si else "") for i, c in enumerate(crit)]
+    payload = {"critical_speeds_rad_s": crit}
+    if u.si:
+        payload["critical_frequencies_hz"] = crit / (2 * math.pi)
+    _emit(args, payload, f"{scenario.title}: undamped major critical speeds (Eq. 41), {u.name}\n" + "\n".join(rows))
 
 
 def cmd_campbell(args) -> None:
     from .analysis.critical import critical_speeds
     from .analysis.modal import campbell
+    from .tables import campbell_table
 
+    u = _units(args)
     scenario, system = _load(args.scenario)
-    data = campbell(system, args.speeds / RPM, n_modes=args.count)
-    stat = data["stationary_rad_s"] * RPM
+    speeds = u.to_si(args.speeds)
+    data = campbell(system, speeds, n_modes=args.count)
+    stat = data["stationary_rad_s"]
     if args.plot:
         from . import plot
 
-        plot.campbell(data, args.plot, critical_speeds(system) * RPM, title=f"Campbell diagram: {scenario.title}")
+        fig = plot.campbell(data, critical_speeds(system), title=f"Campbell diagram: {scenario.title}", speed_unit=u.name)
+        _save_figure(fig, args.plot)
+    _write_csv(args, campbell_table(data))
     payload = {
-        "speed_rpm": [float(s) for s in args.speeds],
-        "whirl_speeds_rpm": np.abs(stat).tolist(),
+        "speed_rad_s": speeds,
+        "whirl_speeds_rad_s": np.abs(stat),
         "forward": (stat >= 0).tolist(),
-        "rotating_whirl_speeds_rpm": (data["rotating_rad_s"] * RPM).tolist(),
-        "log_decrements": data["log_decrements"].tolist(),
+        "rotating_whirl_speeds_rad_s": data["rotating_rad_s"],
+        "log_decrements": data["log_decrements"],
     }
-    rows = ["speed (rpm) | stationary whirl speeds (rpm), b = backward"]
-    for s, row in zip(args.speeds, stat):
-        rows.append(f"{s:>10.1f} | " + " ".join(f"{abs(w):9.1f}{'b' if w < 0 else ' '}" for w in row))
-    if args.plot:
-        rows.append(f"plot: {args.plot}")
+    rows = [f"speed ({u.name}) | stationary whirl speeds ({u.name}), b = backward"]
+    for sp, row in zip(speeds, stat):
+        rows.append(f"{u.speed(sp):>10.1f} | " + " ".join(f"{abs(u.speed(w)):9.1f}{'b' if w < 0 else ' '}" for w in row))
     _emit(args, payload, "\n".join(rows))
 
 
 def cmd_stability(args) -> None:
     from .analysis.stability import stability_map
+    from .tables import stability_table
 
+    u = _units(args)
     scenario, system = _load(args.scenario)
-    data = stability_map(system, args.speeds / RPM)
-    regions = [[a * RPM, b * RPM] for a, b in data["regions_rad_s"]]
+    speeds = u.to_si(args.speeds)
+    data = stability_map(system, speeds)
+    regions = [[a, b] for a, b in data["regions_rad_s"]]
     if args.plot:
         from . import plot
 
-        plot.stability(data, args.plot, title=f"Stability: {scenario.title}")
+        _save_figure(plot.stability(data, title=f"Stability: {scenario.title}", speed_unit=u.name), args.plot)
+    _write_csv(args, stability_table(data))
     payload = {
-        "speed_rpm": [float(s) for s in args.speeds],
-        "growth_rate_per_s": data["growth_rate_per_s"].tolist(),
-        "min_log_decrement": [float(x) if np.isfinite(x) else None for x in data["min_log_decrement"]],
-        "unstable_regions_rpm": regions,
+        "speed_rad_s": speeds,
+        "growth_rate_per_s": data["growth_rate_per_s"],
+        "min_log_decrement": data["min_log_decrement"],
+        "unstable_regions_rad_s": regions,
     }
-    rows = [f"{'speed (rpm)':>12}  {'max Re λ (1/s)':>15}  {'min log dec':>12}"]
-    for s, g, d in zip(args.speeds, data["growth_rate_per_s"], data["min_log_decrement"]):
-        rows.append(f"{s:>12.1f}  {g:>15.4g}  {d:>12.4g}{'  UNSTABLE' if g > 0 else ''}")
-    rows.append("unstable: " + (", ".join(f"{a:.1f} - {b:.1f} rpm" for a, b in regions) if regions else "none in this range"))
+    rows = [f"{'speed (' + u.name + ')':>12}  {'max Re λ (1/s)':>15}  {'min log dec':>12}"]
+    for sp, g, d in zip(speeds, data["growth_rate_per_s"], data["min_log_decrement"]):
+        rows.append(f"{u.speed(sp):>12.1f}  {g:>15.4g}  {d:>12.4g}{'  UNSTABLE' if g > 0 else ''}")
+    rows.append(
+        "unstable: "
+        + (", ".join(f"{u.speed(a):.1f} - {u.speed(b):.1f} {u.name}" for a, b in regions) if regions else "none in this range")
+    )
     _emit(args, payload, "\n".join(rows))
+
+
+def _plot_nodes(system, nodes, most: int = 4) -> list[int]:
+    """The nodes a figure shows: all if few, else the disk nodes and the middle node (at most ``most``)."""
+    nodes = list(nodes)
+    if len(nodes) <= most:
+        return nodes
+    picked = [d.node for d in system.rotor.disks if d.node in nodes]
+    middle = nodes[len(nodes) // 2]
+    if middle not in picked:
+        picked.append(middle)
+    return sorted(picked[:most]) or nodes[:most]
 
 
 def cmd_response(args) -> None:
     from .analysis.critical import critical_speeds
     from .analysis.forced import response_sweep
+    from .tables import response_table
 
+    u = _units(args)
     scenario, system = _load(args.scenario)
     system.require_isotropic("forced response")
     nodes = args.nodes or None
-    resp = response_sweep(system, args.speeds / RPM, nodes=nodes, gravity=scenario.gravity)
+    speeds = u.to_si(args.speeds)
+    resp = response_sweep(system, speeds, nodes=nodes, gravity=scenario.gravity)
     if args.plot:
         from . import plot
+        from .analysis.stability import stability_map
 
-        plot.response(resp, args.plot, critical_rpm=critical_speeds(system) * RPM, title=f"Response: {scenario.title}")
+        # no steady state inside an instability band: the plot masks the steady curves there
+        regions = stability_map(system, speeds)["regions_rad_s"] if len(speeds) > 1 else []
+        fig = plot.response(
+            resp,
+            critical_speeds(system),
+            unstable_regions=regions,
+            nodes=_plot_nodes(system, resp.nodes),
+            title=f"Response: {scenario.title}",
+            speed_unit=u.name,
+        )
+        _save_figure(fig, args.plot)
+    _write_csv(args, response_table(resp))
     payload = {
-        "speed_rpm": [float(s) for s in args.speeds],
+        "speed_rad_s": speeds,
         "nodes": list(resp.nodes),
-        "unbalance_amplitude_m": resp.unbalance.tolist(),
-        "unbalance_phase_rad": resp.unbalance_phase.tolist(),
-        "gravity_2x_amplitude_m": resp.gravity_2x.tolist(),
-        "gravity_static_y_m": resp.gravity_static_y.tolist(),
-        "gravity_static_z_m": resp.gravity_static_z.tolist(),
-        "gravity_rotating_y_amplitude_m": resp.gravity_rotating_y.tolist(),
-        "gravity_rotating_z_amplitude_m": resp.gravity_rotating_z.tolist(),
+        "unbalance_amplitude_m": resp.unbalance,
+        "unbalance_phase_rad": resp.unbalance_phase,
+        "gravity_2x_amplitude_m": resp.gravity_2x,
+        "gravity_2x_phase_rad": resp.gravity_2x_phase,
+        "gravity_static_y_m": resp.gravity_static_y,
+        "gravity_static_z_m": resp.gravity_static_z,
+        "gravity_rotating_y_amplitude_m": resp.gravity_rotating_y,
+        "gravity_rotating_z_amplitude_m": resp.gravity_rotating_z,
     }
-    rows = [f"{'speed (rpm)':>11}  " + "  ".join(f"{'node ' + str(k) + ' 1x / 2x (m)':>24}" for k in resp.nodes)]
-    for i, s in enumerate(args.speeds):
+    rows = [f"{'speed (' + u.name + ')':>11}  " + "  ".join(f"{'node ' + str(k) + ' 1x / 2x (m)':>24}" for k in resp.nodes)]
+    for i, sp in enumerate(speeds):
         rows.append(
-            f"{s:>11.1f}  "
+            f"{u.speed(sp):>11.1f}  "
             + "  ".join(f"{resp.unbalance[i, j]:>11.4e} {resp.gravity_2x[i, j]:>11.4e}" for j in range(len(resp.nodes)))
         )
     _emit(args, payload, "\n".join(rows))
@@ -193,15 +324,16 @@ def cmd_response(args) -> None:
 class _ProgressBar:
     """A one-line progress bar on stderr, shown for runs longer than a second."""
 
-    def __init__(self, enabled: bool):
+    def __init__(self, enabled: bool, units: Units | None = None):
         self.enabled, self.start, self.shown = enabled, time.perf_counter(), False
+        self.units = units or Units()
 
     def __call__(self, p) -> None:
         if not self.enabled or time.perf_counter() - self.start < 1.0:
             return
         frac = min(1.0, p.t / p.t_end)
         bar = "#" * int(30 * frac)
-        sys.stderr.write(f"\r[{bar:<30}] {100 * frac:5.1f}%  t = {p.t:.3f} s  {p.speed * RPM:8.0f} rpm")
+        sys.stderr.write(f"\r[{bar:<30}] {100 * frac:5.1f}%  t = {p.t:.3f} s  {self.units.speed(p.speed):8.0f} {self.units.name}")
         sys.stderr.flush()
         self.shown = True
 
@@ -218,6 +350,41 @@ def _on_sigterm(signum, frame):
     raise Terminated()
 
 
+def _orders(result, revolutions: float) -> dict:
+    """The order-tracked 1× and 2× of a run for --json: window, peaks and the track, one sample per revolution."""
+    from .orders import track_orders, window_description
+
+    track = track_orders(result, (1, 2), revolutions=revolutions)
+    return {"window": window_description(revolutions), "peaks": track.peaks(), "track": track.to_dict(step_revolutions=1.0)}
+
+
+def _peak_rows(u: Units, peaks: list[dict], order_peaks: list[dict], indent: str = "") -> list[str]:
+    """Text table of the raw radius peaks and the order-tracked 1×/2× peaks, per node."""
+    rows = [
+        f"{indent}{'node':>5}  {'peak radius (m)':>16}  {'at t (s)':>9}  {'speed (' + u.name + ')':>12}   raw: incl. sag, transients"
+    ]
+    for p in peaks:
+        rows.append(
+            f"{indent}{p['node']:>5}  {p['amplitude_m']:>16.6e}  {p['t_s']:>9.4f}  {u.speed(p['speed_rpm'] / RPM):>12.1f}"
+        )
+    rows.append(
+        f"{indent}{'node':>5}  {'order':>5}  {'amplitude (m)':>13}  {'speed (' + u.name + ')':>12}  {'phase (deg)':>11}   order-tracked peaks"
+    )
+    for p in order_peaks:
+        if p["amplitude_m"] is None:
+            rows.append(f"{indent}{p['node']:>5}  {p['order']:>4}x  {'(run shorter than the window)':>40}")
+            continue
+        rows.append(
+            f"{indent}{p['node']:>5}  {p['order']:>4}x  {p['amplitude_m']:>13.4e}  {u.speed(p['speed_rpm'] / RPM):>12.1f}"
+            f"  {math.degrees(p['phase_rad']):>11.1f}"
+        )
+    return rows
+
+
+def _window_line(window: dict) -> str:
+    return f"order tracking: stationary frame, Hann window of {window['revolutions']:g} revolutions centred on each sample"
+
+
 def cmd_simulate(args) -> None:
     import signal
 
@@ -226,28 +393,29 @@ def cmd_simulate(args) -> None:
     if hasattr(signal, "SIGTERM"):
         signal.signal(signal.SIGTERM, _on_sigterm)
 
+    u = _units(args)
     scenario, system = _load(args.scenario)
-    bar = _ProgressBar(enabled=not args.quiet and (sys.stderr.isatty() or os.environ.get("ROTORSIM_PROGRESS") == "1"))
+    bar = _ProgressBar(enabled=not args.quiet and (sys.stderr.isatty() or os.environ.get("ROTORSIM_PROGRESS") == "1"), units=u)
     try:
         result = run_scenario(scenario, modes=args.modes, out=args.out, progress=bar, system=system)
     finally:
         bar.close()
     summary = run_summary(result)
+    summary["orders"] = _orders(result, args.window)
     if args.out:
         summary["log"] = args.out
     if args.plot:
         from . import plot
         from .analysis.critical import critical_speeds
 
-        crit = critical_speeds(system) * RPM if system.is_isotropic else None
-        plot.runup(result, args.plot, critical_rpm=crit, title=scenario.title)
-        summary["plot"] = args.plot
+        crit = critical_speeds(system) if system.is_isotropic else None
+        fig = plot.runup(result, critical_speeds=crit, title=scenario.title, speed_unit=u.name, revolutions=args.window)
+        summary["plot"] = _save_figure(fig, args.plot)
     rows = [f"{scenario.title}: {result.status}, {result.samples} samples to t = {summary['t_end_s']:.4g} s"]
     if result.message:
         rows.append(result.message)
-    rows.append(f"{'node':>5}  {'peak radius (m)':>16}  {'at t (s)':>9}  {'speed (rpm)':>11}")
-    for p in summary["peaks"]:
-        rows.append(f"{p['node']:>5}  {p['amplitude_m']:>16.6e}  {p['t_s']:>9.4f}  {p['speed_rpm']:>11.1f}")
+    rows += _peak_rows(u, summary["peaks"], summary["orders"]["peaks"])
+    rows.append(_window_line(summary["orders"]["window"]) + " (--json gives the tracks)")
     for key in ("log", "plot"):
         if key in summary:
             rows.append(f"{key}: {summary[key]}")
@@ -256,15 +424,39 @@ def cmd_simulate(args) -> None:
         raise SystemExit(1)
 
 
+def _time_range(info: dict) -> str:
+    if info["t_start"] is None:
+        return "no samples"
+    return f"t = {info['t_start']:.6g} .. {info['t_end']:.6g} s"
+
+
+def _logged_critical_speeds(run):
+    """Critical speeds (rad/s) of the scenario attached to a log, or None if it is missing or not usable."""
+    from .analysis.critical import critical_speeds
+    from .assembly import assemble
+    from .model import ModelError
+    from .scenario import ScenarioError, loads
+
+    if not run.scenario_text:
+        return None
+    try:
+        system = assemble(loads(run.scenario_text, file=run.scenario_name or "<attached scenario>").rotor)
+    except (ScenarioError, ModelError, ValueError):
+        return None
+    return critical_speeds(system) if system.is_isotropic else None
+
+
 def cmd_replay(args) -> None:
     from .mcaplog import export_csv, read_run, summarize
 
+    u = _units(args)
     run = read_run(args.log)
     info = summarize(run)
     res = run.result
-    out = dict(info)
-    if run.summary is not None:
-        out["peaks"] = run.summary.get("peaks")
+    out = {k: v for k, v in info.items() if k not in ("t_start", "t_end")}
+    out["t_start_s"], out["t_end_s"] = info["t_start"], info["t_end"]
+    out["peaks"] = res.peaks() if run.summary is None else run.summary.get("peaks")
+    out["orders"] = _orders(res, args.window)  # from the samples: also for logs cut short or older than order tracking
     if args.csv:
         export_csv(run, args.csv)
         out["csv"] = args.csv
@@ -272,19 +464,25 @@ def cmd_replay(args) -> None:
         from . import plot
 
         base = args.plot[:-4] if args.plot.endswith(".png") else args.plot
-        speed_rpm = res.speed * RPM
-        if res.samples > 1 and np.ptp(speed_rpm) > 1.0:
-            plot.runup(res, args.plot, title=f"Replay: {run.scenario_name}")
+        if res.samples > 1 and np.ptp(res.speed * RPM) > 1.0:
+            crit = _logged_critical_speeds(run)
+            fig = plot.runup(
+                res, critical_speeds=crit, title=f"Replay: {run.scenario_name}", speed_unit=u.name, revolutions=args.window
+            )
         else:
-            plot.traces(res, args.plot, title=f"Replay: {run.scenario_name}")
-        plot.orbit(res, base + "-orbit.png", node=res.nodes[len(res.nodes) // 2], title=f"Orbit: {run.scenario_name}")
-        out["plots"] = [args.plot, base + "-orbit.png"]
+            fig = plot.traces(res, title=f"Replay: {run.scenario_name}", speed_unit=u.name)
+        out["plots"] = [_save_figure(fig, args.plot)]
+        fig = plot.orbit(res, node=res.nodes[len(res.nodes) // 2], title=f"Orbit: {run.scenario_name}")
+        out["plots"].append(_save_figure(fig, base + "-orbit.png"))
     rows = [
         f"{args.log}: {run.scenario_name}",
         f"  status:  {info['status']}{'' if run.complete else '  (the run did not finish or the file is damaged)'}",
-        f"  samples: {info['samples']}, t = {info['t_start']} .. {info['t_end']} s",
+        f"  samples: {info['samples']}, {_time_range(info)}",
     ]
     rows += [f"  problem: {p}" for p in run.problems]
+    if res.samples and out["peaks"]:
+        rows += _peak_rows(u, out["peaks"], out["orders"]["peaks"], indent="  ")
+        rows.append("  " + _window_line(out["orders"]["window"]))
     for key in ("csv", "plots"):
         if key in out:
             rows.append(f"  {key}: {out[key]}")
@@ -300,9 +498,11 @@ def cmd_demo(args) -> None:
     from .analysis.critical import critical_speeds
     from .analysis.modal import campbell
     from .assembly import assemble
+    from .orders import WINDOW_REVOLUTIONS
     from .runs import run_scenario
     from .scenario import load, run_settings
 
+    u = _units(args)
     t_start = time.perf_counter()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -311,19 +511,20 @@ def cmd_demo(args) -> None:
     scenario = load(scen_path)
     rs = run_settings(scenario)
     system = assemble(scenario.rotor)
-    crit = critical_speeds(system) * RPM
+    crit = critical_speeds(system)
     log = out / "demo-runup.mcap"
-    bar = _ProgressBar(enabled=not args.quiet and sys.stderr.isatty())
+    bar = _ProgressBar(enabled=not args.quiet and sys.stderr.isatty(), units=u)
     try:
         result = run_scenario(scenario, out=log, progress=bar, system=system)
     finally:
         bar.close()
     files_out = {"scenario": str(scen_path), "log": str(log)}
-    files_out["runup_plot"] = plot.runup(result, out / "runup.png", critical_rpm=crit, title="Run-up 0-8000 rpm, 1× amplitude")
-    camp = campbell(system, np.linspace(0, 10000, 51) / RPM, n_modes=8)
-    files_out["campbell_plot"] = plot.campbell(
-        camp, out / "campbell.png", crit, title="Campbell diagram, general rotor (Table 3)"
-    )
+    top = u.speed(float(result.speed.max())) if result.samples else 0.0
+    fig = plot.runup(result, critical_speeds=crit, title=f"{scenario.title}: order-tracked 1× and 2×", speed_unit=u.name)
+    files_out["runup_plot"] = _save_figure(fig, out / "runup.png")
+    camp = campbell(system, np.linspace(0, 1.25 * float(result.speed.max() if result.samples else 1.0), 51), n_modes=8)
+    fig = plot.campbell(camp, crit, title="Campbell diagram, general rotor (Table 3)", speed_unit=u.name)
+    files_out["campbell_plot"] = _save_figure(fig, out / "campbell.png")
     fmu_note = ""
     try:
         from .fmubuild import build_fmu
@@ -331,30 +532,68 @@ def cmd_demo(args) -> None:
         files_out["fmu"] = str(build_fmu(scen_path, out / "Rotor.fmu"))
     except Exception as exc:  # the FMU is optional for the demo; say why it is missing
         fmu_note = f"FMU not built: {exc}"
-    files_out = {k: str(v) for k, v in files_out.items()}
+    from .orders import order_summary
+
+    orders = order_summary(result)
     summary = {
         "status": result.status,
         "samples": result.samples,
-        "critical_speeds_rpm": [float(c) for c in crit[:8]],
+        "critical_speeds_rad_s": crit[:8],
         "peaks": result.peaks(),
+        "orders": orders,
         "files": files_out,
+        "next": [
+            f"rotorsim replay {log} --plot {out / 'replay.png'}",
+            f"rotorsim replay {log} --csv {out / 'replay.csv'}",
+        ],
         "wall_s": round(time.perf_counter() - t_start, 2),
     }
     if fmu_note:
         summary["fmu_note"] = fmu_note
+    kin = rs.kinematics
+    ramp = getattr(kin, "speeds", ())
+    accel = u.speed((ramp[1] - ramp[0]) / (kin.times[1] - kin.times[0])) if len(ramp) > 1 else None
     rows = [
-        "rotorsim demo: the Jei & Lee general rotor (Table 3), run up 0 -> 8000 rpm in 1 s with unbalance and gravity",
-        "  major critical speeds (rpm): " + ", ".join(f"{c:.0f}" for c in crit[:6]),
+        f"rotorsim demo: the Jei & Lee general rotor (Table 3), run up 0 -> {top:.0f} {u.name} in {rs.duration:g} s"
+        + (f" ({accel:.0f} {u.name}/s)" if accel else "")
+        + " with unbalance and gravity",
+        f"  major critical speeds ({u.name}): " + ", ".join(f"{u.speed(c):.0f}" for c in crit[:6]),
         f"  run: {result.status}, {result.samples} samples, {rs.modes} modes per plane",
     ]
-    for p in result.peaks():
-        rows.append(f"  node {p['node']}: peak radius {p['amplitude_m'] * 1e6:7.1f} um at {p['speed_rpm']:6.0f} rpm")
+    rows += _peak_rows(u, summary["peaks"], orders["peaks"], indent="  ")
+    rows.append("  " + _window_line(orders["window"] if orders else {"revolutions": WINDOW_REVOLUTIONS}))
     rows.append("  files:")
     rows += [f"    {k:14s} {v}" for k, v in files_out.items()]
     if fmu_note:
         rows.append("  " + fmu_note)
-    rows.append(f"  done in {summary['wall_s']} s. Next: rotorsim replay {log} --plot replay.png")
+    rows.append(f"  done in {summary['wall_s']} s. Next:")
+    rows += [f"    {c}" for c in summary["next"]]
     _emit(args, summary, "\n".join(rows))
+
+
+def _common(s, csv=False) -> None:
+    """Options every command shares: the unit, --json, and (analyses) --csv."""
+    s.add_argument(
+        "--units",
+        choices=("rpm", "si"),
+        default="rpm",
+        help="speeds typed and printed in rpm (default) or rad/s (si; frequencies also in Hz)",
+    )
+    s.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    if csv:
+        s.add_argument("--csv", metavar="FILE.csv", help="also write the results as a CSV table (units in the column names)")
+
+
+def _window(s) -> None:
+    from .orders import WINDOW_REVOLUTIONS
+
+    s.add_argument(
+        "--window",
+        type=float,
+        default=WINDOW_REVOLUTIONS,
+        metavar="REVS",
+        help=f"order-tracking window in revolutions (Hann, centred; default {WINDOW_REVOLUTIONS:g})",
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -368,58 +607,90 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
     from .fmubuild import add_fmu_command
 
-    def add(name, func, help_, speeds=False, plot=False):
+    def add(name, func, help_, speeds=False, plot=False, csv=False):
         s = sub.add_parser(name, help=help_, description=help_, epilog=EPILOG)
         s.add_argument("scenario", metavar="SCENARIO", help="scenario file (TOML)")
         if speeds:
-            s.add_argument("--speeds", type=_speeds, required=True, metavar="START:STOP:COUNT", help="spin speeds in rpm")
+            s.add_argument(
+                "--speeds",
+                type=_speeds,
+                required=True,
+                metavar="START:STOP:COUNT",
+                help="spin speeds (rpm, or rad/s with --units si)",
+            )
         if plot:
-            s.add_argument("--plot", metavar="FILE.png", help="write a PNG figure")
-        s.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+            s.add_argument("--plot", metavar="FILE.png", help="write a figure (the format follows the extension)")
+        _common(s, csv=csv)
         s.set_defaults(func=func)
         return s
 
-    s = add("whirl", cmd_whirl, "damped whirl speeds and log decrements at one spin speed (Eqs. 26-29)", plot=True)
-    s.add_argument("--speed", type=float, required=True, metavar="RPM", help="spin speed (rpm)")
+    s = add("whirl", cmd_whirl, "damped whirl speeds and log decrements at one spin speed (Eqs. 26-29)", plot=True, csv=True)
+    s.add_argument("--speed", type=float, required=True, metavar="SPEED", help="spin speed (rpm, or rad/s with --units si)")
     s.add_argument("--frame", choices=("rotating", "stationary"), default="rotating", help="reference frame (default rotating)")
     s.add_argument("--modes", type=int, default=0, metavar="R", help="modal transform with R modes per plane (Sec. 4); 0 = full")
     s.add_argument("--count", type=int, default=0, metavar="N", help="print only the lowest N modes")
-    s = add("critical", cmd_critical, "undamped major critical speeds (Eq. 41)")
+    s = add("critical", cmd_critical, "undamped major critical speeds (Eq. 41)", csv=True)
     s.add_argument("--count", type=int, default=0, metavar="N", help="print only the lowest N")
     s = add(
-        "campbell", cmd_campbell, "Campbell diagram: tracked stationary-frame whirl speeds vs spin speed", speeds=True, plot=True
+        "campbell",
+        cmd_campbell,
+        "Campbell diagram: tracked stationary-frame whirl speeds vs spin speed",
+        speeds=True,
+        plot=True,
+        csv=True,
     )
     s.add_argument("--count", type=int, default=8, metavar="N", help="number of modes tracked (default 8)")
-    add("stability", cmd_stability, "growth rates, log decrements and instability regions vs speed", speeds=True, plot=True)
-    s = add("response", cmd_response, "unbalance (Eq. 36) and gravity (Eq. 39) steady response vs speed", speeds=True, plot=True)
+    add(
+        "stability",
+        cmd_stability,
+        "growth rates, log decrements and instability regions vs speed",
+        speeds=True,
+        plot=True,
+        csv=True,
+    )
+    s = add(
+        "response",
+        cmd_response,
+        "unbalance (Eq. 36) and gravity (Eq. 39) steady response vs speed",
+        speeds=True,
+        plot=True,
+        csv=True,
+    )
     s.add_argument("--nodes", type=int, nargs="+", metavar="NODE", help="1-based nodes to report (default all)")
-    s = add("simulate", cmd_simulate, "time-domain run of the scenario's [simulation] table", plot=True)
+    s = add(
+        "simulate",
+        cmd_simulate,
+        "time-domain run of the scenario's [simulation] table, with the order-tracked 1× and 2× per node",
+        plot=True,
+    )
     s.add_argument("--out", metavar="RUN.mcap", help="record the run to an MCAP log as it goes")
     s.add_argument("--modes", type=int, default=None, metavar="R", help="override simulation.modes (0 = full model)")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
+    _window(s)
     s = sub.add_parser(
         "demo",
         help="the main job on an embedded default: run-up with MCAP log, run-up and Campbell plots, FMU",
         description="Run the general rotor of the paper (Table 3) up through its first critical speeds with "
-        "gravity and unbalance, log it to MCAP, draw the run-up and the Campbell diagram, build the FMU, "
-        "and print where everything is.",
+        "gravity and unbalance, log it to MCAP, draw the order-tracked run-up and the Campbell diagram, build "
+        "the FMU, and print where everything is.",
         epilog=EPILOG,
     )
     s.add_argument("--out", default="rotorsim-demo", metavar="DIR", help="output folder (default ./rotorsim-demo)")
-    s.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
+    _common(s)
     s.set_defaults(func=cmd_demo)
     s = sub.add_parser(
         "replay",
-        help="summarise, export and plot a recorded MCAP run (also one cut short)",
+        help="summarise, order-track, export and plot a recorded MCAP run (also one cut short)",
         description="Read an MCAP log written by 'rotorsim simulate --out' (also one that was cut short or "
         "damaged: it is read up to the last intact chunk and what was lost is reported).",
         epilog=EPILOG,
     )
     s.add_argument("log", metavar="RUN.mcap", help="MCAP log")
     s.add_argument("--csv", metavar="OUT.csv", help="export every sample to CSV")
-    s.add_argument("--plot", metavar="OUT.png", help="amplitude vs speed (run-ups) or time traces, plus an orbit")
-    s.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    s.add_argument("--plot", metavar="OUT.png", help="order-tracked amplitude vs speed (run-ups) or time traces, plus an orbit")
+    _common(s)
+    _window(s)
     s.set_defaults(func=cmd_replay)
     add_fmu_command(sub)
     return p
@@ -436,6 +707,12 @@ def main(argv=None) -> int:
         return 2
     try:
         args.func(args)
+        sys.stdout.flush()  # a closed pipe shows here, not at exit
+    except BrokenPipeError:
+        # `rotorsim ... | head`: the reader has gone; end quietly, as other command-line tools do
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 141  # 128 + SIGPIPE
     except (ScenarioError, ModelError, CliError, ValueError, OSError) as exc:
         print(f"rotorsim: error: {exc}", file=sys.stderr)
         return 2

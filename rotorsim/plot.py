@@ -1,4 +1,12 @@
-"""Matplotlib figures (static PNG). Nothing in the library imports this module."""
+"""Matplotlib figures of rotorsim results. Nothing in the library imports this module.
+
+Every function returns a :class:`matplotlib.figure.Figure` and saves nothing: write it
+with ``fig.savefig(path)`` (the CLI does so for ``--plot``), show it in a notebook, or
+add to it.  The figures are built without pyplot, so the caller's backend and pyplot's
+list of open figures are left alone (``plt.show()`` does not show them; in a notebook
+the returned figure displays itself).  Inputs are SI (speeds in rad/s); ``speed_unit``
+chooses the unit of the speed axes: ``"rpm"`` (default) or ``"rad/s"``.
+"""
 
 from __future__ import annotations
 
@@ -6,29 +14,67 @@ import numpy as np
 
 from .analysis import RPM
 
+SPEED_UNITS = {"rpm": RPM, "rad/s": 1.0}
 
-def _plt():
+
+def _figure(width: float, height: float):
+    from matplotlib.figure import Figure
+
+    return Figure(figsize=(width, height), dpi=110, layout="constrained")
+
+
+def _scale(speed_unit: str) -> float:
+    try:
+        return SPEED_UNITS[speed_unit]
+    except KeyError:
+        raise ValueError(f"speed_unit must be one of {sorted(SPEED_UNITS)}, got {speed_unit!r}") from None
+
+
+def _groups(values: np.ndarray, rel: float = 0.01) -> list[list[float]]:
+    """Sorted values grouped where neighbours are within ``rel`` (degenerate pairs share a label)."""
+    out: list[list[float]] = []
+    for v in np.sort(np.asarray(values, dtype=float)):
+        if out and v <= out[-1][-1] * (1 + rel):
+            out[-1].append(float(v))
+        else:
+            out.append([float(v)])
+    return out
+
+
+def _color(i: int) -> str:
+    """The i-th colour of the user's property cycle (one colour per node across panels)."""
     import matplotlib
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+    colors = matplotlib.rcParams["axes.prop_cycle"].by_key().get("color", ["C0"])
+    return colors[i % len(colors)]
 
 
-def _save(fig, path):
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    _plt().close(fig)
-    return path
+def _speed_lines(ax, speeds, lo: float, hi: float, fmt: str, factor: float = 1.0, color="0.35", label=None) -> None:
+    """Dotted vertical lines at ``factor`` × each speed in [lo, hi], labelled at the top of ``ax``."""
+    first = True
+    for group in _groups(speeds):
+        x = factor * float(np.mean(group))
+        if not lo <= x <= hi:
+            continue
+        ax.axvline(x, color=color, ls=":", lw=0.9, label=label if first else None)
+        first = False
+        text = "/".join(format(factor * g, fmt) for g in group)
+        ax.text(
+            x, 0.99, " " + text, rotation=90, va="top", ha="right", fontsize=7, color=color, transform=ax.get_xaxis_transform()
+        )
 
 
-def campbell(data: dict, path, critical_rpm=None, title="Campbell diagram"):
-    """Stationary-frame whirl speeds vs spin speed, forward solid, backward dashed, with the 1× line."""
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(7, 5))
-    sp = data["speed_rad_s"] * RPM
-    stat = data["stationary_rad_s"] * RPM
+def campbell(data: dict, critical_speeds=None, title="Campbell diagram", speed_unit="rpm"):
+    """Stationary-frame whirl speeds vs spin speed, forward solid, backward dashed, with the 1× and 2× lines.
+
+    ``data`` as :func:`rotorsim.analysis.modal.campbell` returns it; ``critical_speeds``
+    (rad/s) are marked on the 1× line.
+    """
+    s = _scale(speed_unit)
+    fig = _figure(7, 5)
+    ax = fig.add_subplot()
+    sp = data["speed_rad_s"] * s
+    stat = data["stationary_rad_s"] * s
     for k in range(stat.shape[1]):
         w = stat[:, k]
         fwd = np.where(w >= 0, np.abs(w), np.nan)
@@ -37,156 +83,336 @@ def campbell(data: dict, path, critical_rpm=None, title="Campbell diagram"):
         ax.plot(sp, bwd, "--", lw=1.2, color=line.get_color())
     ax.plot(sp, sp, "k:", lw=1, label="1× (synchronous)")
     ax.plot(sp, 2 * sp, color="0.6", ls=":", lw=1, label="2×")
-    if critical_rpm is not None:
-        for c in critical_rpm:
-            if sp[0] <= c <= sp[-1]:
-                ax.plot([c], [c], "ko", ms=4)
+    if critical_speeds is not None:
+        c = np.asarray(critical_speeds) * s
+        c = c[(c >= sp[0]) & (c <= sp[-1])]
+        ax.plot(c, c, "ko", ms=4, label="major critical speeds")
     ax.plot([], [], "k-", label="forward whirl")
     ax.plot([], [], "k--", label="backward whirl")
-    ax.set_xlabel("spin speed (rpm)")
-    ax.set_ylabel("whirl speed, stationary frame (rpm)")
+    ax.set_xlabel(f"spin speed ({speed_unit})")
+    ax.set_ylabel(f"whirl speed, stationary frame ({speed_unit})")
     ax.set_xlim(sp[0], sp[-1])
     top = np.nanmax(np.abs(stat)) if np.isfinite(stat).any() else 1
     ax.set_ylim(0, min(top * 1.05, 3 * sp[-1] if sp[-1] > 0 else top))
     ax.set_title(title)
     ax.legend(loc="upper left", fontsize=8)
     ax.grid(alpha=0.3)
-    return _save(fig, path)
+    return fig
 
 
-def stability(data: dict, path, title="Stability map"):
+def stability(data: dict, title="Stability map", speed_unit="rpm"):
     """Smallest log decrement and largest growth rate vs speed, unstable bands shaded."""
-    plt = _plt()
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
-    sp = data["speed_rad_s"] * RPM
+    s = _scale(speed_unit)
+    fig = _figure(7, 5.5)
+    a1, a2 = fig.subplots(2, 1, sharex=True)
+    sp = data["speed_rad_s"] * s
     a1.plot(sp, data["min_log_decrement"], "b-")
     a1.axhline(0, color="k", lw=0.8)
     a1.set_ylabel("min log decrement (-)")
     a2.plot(sp, data["growth_rate_per_s"], "r-")
     a2.axhline(0, color="k", lw=0.8)
     a2.set_ylabel("max Re λ (1/s)")
-    a2.set_xlabel("spin speed (rpm)")
-    for lo, hi in data["regions_rad_s"]:
+    a2.set_xlabel(f"spin speed ({speed_unit})")
+    for i, (lo, hi) in enumerate(data["regions_rad_s"]):
         for a in (a1, a2):
-            a.axvspan(lo * RPM, hi * RPM, color="r", alpha=0.15)
+            a.axvspan(lo * s, hi * s, color="r", alpha=0.15, label="unstable" if i == 0 and a is a1 else None)
+    if len(data["regions_rad_s"]):
+        a1.legend(fontsize=8)
     a1.set_title(title)
     for a in (a1, a2):
         a.grid(alpha=0.3)
-    return _save(fig, path)
+    return fig
 
 
-def response(resp, path, nodes=None, critical_rpm=None, title="Forced response"):
-    """Bode-style unbalance (1×) and gravity (2×) amplitudes vs speed, stationary frame."""
-    plt = _plt()
-    has_unbalance = bool(np.any(resp.unbalance > 0))
-    has_gravity = bool(np.any(resp.gravity_2x > 0))
-    panels = [p for p, on in (("unbalance", has_unbalance), ("gravity", has_gravity)) if on] or ["unbalance"]
-    fig, axes = plt.subplots(len(panels), 1, figsize=(7, 3.2 * len(panels)), sharex=True, squeeze=False)
-    sp = resp.speed * RPM
+def _phase_deg(phase: np.ndarray) -> np.ndarray:
+    """Phase in degrees wrapped to (−180, 180], with a NaN at each wrap so that no line crosses the panel."""
+    d = np.degrees(np.angle(np.exp(1j * np.asarray(phase, dtype=float))))
+    jump = np.flatnonzero(np.abs(np.diff(d)) > 180.0)
+    return np.insert(d, jump + 1, np.nan)
+
+
+def _with_gaps(x: np.ndarray, phase: np.ndarray) -> np.ndarray:
+    """The x values matching :func:`_phase_deg` (a NaN inserted at each wrap)."""
+    d = np.degrees(np.angle(np.exp(1j * np.asarray(phase, dtype=float))))
+    jump = np.flatnonzero(np.abs(np.diff(d)) > 180.0)
+    return np.insert(np.asarray(x, dtype=float), jump + 1, np.nan)
+
+
+def _phase_plot(ax, x, phase, style, color, lw) -> None:
+    ax.plot(_with_gaps(x, phase), _phase_deg(phase), style, color=color, lw=lw)
+
+
+def _local_peaks(y: np.ndarray, prominence: float = 0.25, decades: float | None = None) -> np.ndarray:
+    """Indices of the local maxima of ``y`` (NaN gaps allowed) that stand out of their surroundings.
+
+    By ``prominence`` × the largest value, or with ``decades`` by that many decades (for log axes).
+    """
+    from scipy.signal import find_peaks
+
+    ok = np.isfinite(y) & (y > 0)
+    if not ok.any():
+        return np.array([], dtype=int)
+    if decades is not None:
+        floor = np.log10(y[ok].min()) - decades
+        v, need = np.where(ok, np.log10(np.where(ok, y, 1.0)), floor), decades
+    else:
+        v = np.where(ok, y, 0.0)
+        need = prominence * v.max()
+    idx, _ = find_peaks(v, prominence=need)
+    # a maximum beside a gap (a masked band, the record's edge) is an edge, not a resonance
+    inner = ok[np.maximum(idx - 1, 0)] & ok[np.minimum(idx + 1, len(y) - 1)]
+    return idx[inner]
+
+
+def _amplitude_limits(ax, data: list[np.ndarray], decades: float = 4.0) -> None:
+    """Log amplitude axis from the data's largest value down ``decades`` (or to the smallest value, if higher)."""
+    vals = np.concatenate([d[np.isfinite(d) & (d > 0)].ravel() for d in data] or [np.array([])])
+    if vals.size:
+        top = vals.max()
+        ax.set_ylim(max(vals.min(), top * 10**-decades) / 1.5, top * 1.5)
+
+
+def response(resp, critical_speeds=None, unstable_regions=(), nodes=None, title="Forced response", speed_unit="rpm"):
+    """Bode plot of the steady response (Eqs. 36-40): amplitude and phase vs speed, stationary frame.
+
+    Unbalance 1× solid, gravity 2× dashed, one colour per node (``nodes``, default all);
+    the 2× peaks are marked (▼): an asymmetric shaft's 2× peaks where a rotating-frame
+    whirl speed equals the spin speed (Eq. 30, σ = 1), not at half of every critical speed.  Dotted lines: the major ``critical_speeds`` (rad/s).  Inside ``unstable_regions``
+    ((lo, hi) pairs in rad/s) no steady state exists: the bands are shaded and the steady
+    curves masked there.
+    """
+    s = _scale(speed_unit)
+    fig = _figure(7.5, 6)
+    a1, a2 = fig.subplots(2, 1, sharex=True, height_ratios=(3, 2))
+    sp = resp.speed * s
     cols = range(len(resp.nodes)) if nodes is None else [resp.nodes.index(k) for k in nodes]
-    for ax, panel in zip(axes[:, 0], panels):
-        data = resp.unbalance if panel == "unbalance" else resp.gravity_2x
-        for k in cols:
-            ax.semilogy(sp, np.maximum(data[:, k], 1e-15), label=f"node {resp.nodes[k]}")
-        ax.set_ylabel("unbalance 1× amplitude (m)" if panel == "unbalance" else "gravity 2× amplitude (m)")
-        if critical_rpm is not None:
-            for c in critical_rpm:
-                x = c if panel == "unbalance" else c / 2
-                if sp[0] <= x <= sp[-1]:
-                    ax.axvline(x, color="0.5", ls=":", lw=0.8)
-        ax.grid(alpha=0.3, which="both")
-    axes[0, 0].legend(fontsize=8, ncol=2)
-    axes[0, 0].set_title(title + "  (dotted: critical speeds, ½ of them for 2×)", fontsize=10)
-    axes[-1, 0].set_xlabel("spin speed (rpm)")
-    return _save(fig, path)
+    masked = np.zeros(sp.shape, dtype=bool)
+    for lo, hi in unstable_regions:
+        masked |= (resp.speed >= lo) & (resp.speed <= hi)
+    has_gravity = bool(np.any(resp.gravity_2x > 0))
+    shown = []
+    has_unbalance = bool(np.any(resp.unbalance > 0))
+    a1.set_yscale("log")
+    for i, k in enumerate(cols):
+        c = _color(i)
+        if has_unbalance:
+            u = np.where(masked, np.nan, resp.unbalance[:, k])
+            a1.plot(sp, u, "-", color=c, lw=1.4, label=f"node {resp.nodes[k]}, 1× (unbalance)")
+            shown.append(u)
+            _phase_plot(a2, sp, np.where(masked | ~(u > 0), np.nan, resp.unbalance_phase[:, k]), "-", c, 1.2)
+        if has_gravity:
+            g = np.where(masked, np.nan, resp.gravity_2x[:, k])
+            a1.plot(sp, g, "--", color=c, lw=1.2, label=f"node {resp.nodes[k]}, 2× (gravity)")
+            shown.append(g)
+            _phase_plot(a2, sp, np.where(masked | ~(g > 0), np.nan, resp.gravity_2x_phase[:, k]), "--", c, 1.0)
+            pk = _local_peaks(g, decades=0.5)
+            a1.plot(sp[pk], g[pk], "v", color=c, ms=6, mec="k", mew=0.5)
+    if has_gravity:
+        a1.plot([], [], "kv", ms=6, label="2× peaks")
+    _amplitude_limits(a1, shown)
+    lo_hi = (sp[0], sp[-1])
+    if critical_speeds is not None:
+        _speed_lines(
+            a1, np.asarray(critical_speeds) * s, *lo_hi, ".0f" if speed_unit == "rpm" else ".1f", label="critical speeds"
+        )
+    for i, (lo, hi) in enumerate(unstable_regions):
+        for a in (a1, a2):
+            a.axvspan(
+                lo * s,
+                hi * s,
+                color="r",
+                alpha=0.12,
+                label="unstable band: steady response masked" if i == 0 and a is a1 else None,
+            )
+    a1.set_ylabel("amplitude, stationary frame (m)")
+    a2.set_ylabel("phase (deg)")
+    a2.set_ylim(-185, 185)
+    a2.set_yticks([-180, -90, 0, 90, 180])
+    a2.set_xlabel(f"spin speed ({speed_unit})")
+    a1.set_xlim(*lo_hi)
+    fig.legend(*a1.get_legend_handles_labels(), fontsize=7, ncol=4, loc="outside lower center")
+    a1.set_title(title, fontsize=10)
+    a2.set_title("phase of the 1× (solid) and 2× (dashed) circles at θ = 0, from y towards z", fontsize=8)
+    for a in (a1, a2):
+        a.grid(alpha=0.3, which="both")
+    return fig
 
 
-def runup(result, path, nodes=None, critical_rpm=None, title="Run-up"):
-    """Order-tracked 1× amplitude vs spin speed (the raw stationary radius faint behind it)."""
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(7, 4.5))
-    sp = result.speed * RPM
+def runup(result, critical_speeds=None, nodes=None, title="Run-up", speed_unit="rpm", revolutions=None):
+    """Order-tracked 1× and 2× amplitude and phase vs spin speed (Bode plot of a run-up).
+
+    Amplitudes on a log axis (the 2× is often a hundredth of the 1×), the raw stationary
+    radius (static sag and transients included) faint behind them; dotted lines mark the
+    major ``critical_speeds`` (rad/s) and ▼ the 2× peaks.  The tracking window
+    (:mod:`rotorsim.orders`) is stated on the figure.  Runs whose speed does not
+    increase are drawn against time.
+    """
+    from .orders import WINDOW_REVOLUTIONS, track_orders
+
+    s = _scale(speed_unit)
+    revolutions = WINDOW_REVOLUTIONS if revolutions is None else revolutions
+    track = track_orders(result, (1, 2), revolutions=revolutions)
+    fig = _figure(7.5, 6.5)
+    a1, a2 = fig.subplots(2, 1, sharex=True, height_ratios=(3, 2))
+    a1.set_yscale("log")
+    sp = result.speed * s
     rad = result.stationary.radius()
-    amp = result.order_amplitude(1)
     cols = range(len(result.nodes)) if nodes is None else [result.node_index(k) for k in nodes]
-    monotonic = bool(np.all(np.diff(sp) >= -1e-9) and sp[-1] > sp[0])
+    monotonic = bool(result.samples > 1 and np.all(np.diff(sp) >= -1e-9) and sp[-1] > sp[0])
     x = sp if monotonic else result.t
-    for k in cols:
-        (line,) = ax.plot(x, amp[:, k] * 1e6, lw=1.4, label=f"node {result.nodes[k]}, 1×")
-        ax.plot(x, rad[:, k] * 1e6, lw=0.5, alpha=0.25, color=line.get_color())
-    if critical_rpm is not None and monotonic:
-        for c in critical_rpm:
-            if sp.min() <= c <= sp.max():
-                ax.axvline(c, color="0.4", ls=":", lw=0.9)
-    ax.set_xlabel("spin speed (rpm)" if monotonic else "time (s)")
-    ax.set_ylabel("amplitude, stationary frame (µm)")
-    note = "  (dotted: major critical speeds; faint: radius incl. sag)" if critical_rpm is not None and monotonic else ""
-    ax.set_title(title + note, fontsize=10)
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
-    return _save(fig, path)
+    ok = track.valid
+    shown = []
+    for i, k in enumerate(cols):
+        c = _color(i)
+        one, two = (np.where(ok, track.amplitude(n)[:, k], np.nan) for n in (1, 2))
+        a1.plot(x, one, "-", color=c, lw=1.4, label=f"node {result.nodes[k]}, 1×")
+        a1.plot(x, two, "--", color=c, lw=1.1, label=f"node {result.nodes[k]}, 2×")
+        a1.plot(x, rad[:, k], lw=0.5, alpha=0.25, color=c)
+        shown += [one, two, rad[:, k]]
+        for order, style in ((1, "-"), (2, "--")):
+            _phase_plot(a2, x, np.where(ok, track.phase(order)[:, k], np.nan), style, c, 1.0)
+        pk = _local_peaks(two, prominence=0.5)
+        a1.plot(x[pk], two[pk], "v", color=c, ms=6, mec="k", mew=0.5)
+    a1.plot([], [], color="0.5", lw=0.5, alpha=0.5, label="raw radius (incl. sag)")
+    a1.plot([], [], "kv", ms=6, label="2× peaks")
+    _amplitude_limits(a1, shown, decades=3.0)
+    if critical_speeds is not None and monotonic:
+        fmt = ".0f" if speed_unit == "rpm" else ".1f"
+        _speed_lines(a1, np.asarray(critical_speeds) * s, sp.min(), sp.max(), fmt, label="critical speeds")
+    a1.set_ylabel("amplitude, stationary frame (m)")
+    a2.set_ylabel("phase (deg)")
+    a2.set_ylim(-185, 185)
+    a2.set_yticks([-180, -90, 0, 90, 180])
+    a2.set_xlabel(f"spin speed ({speed_unit})" if monotonic else "time (s)")
+    a1.set_xlim(x[0], x[-1]) if result.samples > 1 else None
+    fig.legend(*a1.get_legend_handles_labels(), fontsize=7, ncol=4, loc="outside lower center")
+    a1.set_title(title, fontsize=10)
+    a2.set_title(
+        f"order tracking in the stationary frame, Hann window of {revolutions:g} revolutions; "
+        "phase of the 1× (solid) and 2× (dashed) at θ = 0",
+        fontsize=8,
+    )
+    for a in (a1, a2):
+        a.grid(alpha=0.3, which="both")
+    return fig
 
 
-def orbit(result, path, node, last_seconds=None, title="Orbit"):
-    """y against z in the stationary frame for one node."""
-    plt = _plt()
+def orbit(result, node, revolutions: float = 10.0, title="Orbit", points_per_revolution: int = 72):
+    """y against z in the stationary frame for one node over the last ``revolutions`` revolutions.
+
+    The samples are interpolated (cubic spline in time) to ``points_per_revolution``
+    points per revolution, so the orbit is drawn smooth however coarse the sampling;
+    the samples themselves are dotted.  The time and speed window is in the title.
+    """
+    from scipy.interpolate import CubicSpline
+
     k = result.node_index(node)
-    sel = slice(None)
-    if last_seconds is None and result.samples > 1 and result.speed[-1] > 0:
-        last_seconds = min(result.t[-1] - result.t[0], 10 * 2 * np.pi / result.speed[-1])  # last ten revolutions
-    if last_seconds is not None:
-        sel = result.t >= result.t[-1] - last_seconds
-    fig, ax = plt.subplots(figsize=(5, 5))
-    ax.plot(result.stationary.z[sel, k] * 1e6, result.stationary.y[sel, k] * 1e6, lw=0.8)
+    fig = _figure(5.5, 5.5)
+    ax = fig.add_subplot()
+    t, th = result.t, result.angle
+    sel = np.ones(result.samples, dtype=bool)
+    if result.samples > 1 and th[-1] > th[0]:
+        sel = th >= th[-1] - 2 * np.pi * revolutions
+    ts, ys, zs = t[sel], result.stationary.y[sel, k], result.stationary.z[sel, k]
+    window = ""
+    if ts.size:
+        turns = (th[sel][-1] - th[sel][0]) / (2 * np.pi)
+        rpm = result.speed[sel] * RPM
+        window = f"t = {ts[0]:.4g} .. {ts[-1]:.4g} s, {turns:.3g} revolutions at {rpm.min():.0f} .. {rpm.max():.0f} rpm"
+    if ts.size > 3 and np.all(np.diff(ts) > 0):
+        n = max(int(points_per_revolution * max(turns, 1.0)), 4 * ts.size)
+        tf = np.linspace(ts[0], ts[-1], n)
+        ax.plot(CubicSpline(ts, zs)(tf) * 1e6, CubicSpline(ts, ys)(tf) * 1e6, lw=0.9, label="interpolated")
+        ax.plot(zs * 1e6, ys * 1e6, ".", ms=2, color="0.3", label="samples")
+        ax.legend(fontsize=7, loc="upper right")
+    else:
+        ax.plot(zs * 1e6, ys * 1e6, lw=0.9)
     ax.set_xlabel("z (µm)")
     ax.set_ylabel("y (µm)")
     ax.set_aspect("equal", "datalim")
-    ax.set_title(f"{title}, node {node}")
+    ax.set_title(f"{title}, node {node}\n{window}", fontsize=9)
     ax.grid(alpha=0.3)
-    return _save(fig, path)
+    return fig
 
 
-def traces(result, path, nodes=None, title="Time traces"):
+def traces(result, nodes=None, title="Time traces", speed_unit="rpm"):
     """y and z of chosen nodes and the speed vs time."""
-    plt = _plt()
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+    s = _scale(speed_unit)
+    fig = _figure(7, 5)
+    a1, a2 = fig.subplots(2, 1, sharex=True)
     cols = range(len(result.nodes)) if nodes is None else [result.node_index(k) for k in nodes]
     for k in cols:
         a1.plot(result.t, result.stationary.y[:, k] * 1e6, lw=0.8, label=f"y node {result.nodes[k]}")
         a1.plot(result.t, result.stationary.z[:, k] * 1e6, lw=0.8, ls="--", label=f"z node {result.nodes[k]}")
     a1.set_ylabel("displacement (µm)")
     a1.legend(fontsize=7, ncol=2)
-    a2.plot(result.t, result.speed * RPM, "k-")
-    a2.set_ylabel("speed (rpm)")
+    a2.plot(result.t, result.speed * s, "k-")
+    a2.set_ylabel(f"speed ({speed_unit})")
     a2.set_xlabel("time (s)")
     a1.set_title(title)
     for a in (a1, a2):
         a.grid(alpha=0.3)
-    return _save(fig, path)
+    return fig
 
 
-def mode_shapes(system, modes, path, count=4, title="Mode shapes"):
-    """Deflected shape of the lowest modes along the shaft: Y and Z translations at the instant
-    of largest deflection (solid) and a quarter period later (dashed), rotating frame."""
-    plt = _plt()
-    fig, axes = plt.subplots(count, 1, figsize=(7, 1.8 * count), sharex=True)
-    axes = np.atleast_1d(axes)
-    x = system.node_x
+def mode_shapes(system, modes, count=4, title="Mode shapes", speed_unit="rpm"):
+    """Deflected shape of the lowest modes along the shaft, rotating frame, normalised.
+
+    Each mode is turned to the instant of its largest deflection and scaled to a largest
+    translation of 1; Y (blue) and Z (red) are drawn at that instant (solid) and a
+    quarter period later (dashed), interpolated inside each element with its shape
+    functions (App. B).  Nodes are dots; bearings (▲) and disks (bars) are drawn on the
+    axis.
+    """
+    from .assembly import deflected_shape
+
+    s = _scale(speed_unit)
+    count = max(1, min(count, modes.shapes.shape[1]))
+    fig = _figure(7, 1.9 * count + 0.6)
+    axes = np.atleast_1d(fig.subplots(count, 1, sharex=True))
+    xn = system.node_x
+    bearing_x = [xn[system.station_fe_node[b.node - 1]] for b in system.bearings]
+    disk_x = [xn[system.station_fe_node[d.node - 1]] for d in system.rotor.disks]
+    fwd = modes.forward_relative >= 0.5
     for i, ax in enumerate(axes):
-        if i >= modes.shapes.shape[1]:
-            break
         q = modes.shapes[:, i] if system.basis is None else system.basis @ modes.shapes[:, i]
-        h = q.shape[0] // 2
-        u = np.concatenate([q[0:h:2], q[h::2]])  # translations only
+        x, Y, Z = deflected_shape(system, q)
+        u = np.concatenate([Y, Z])
         phase = -0.5 * np.angle(u @ u)  # maximises |Re(u e^{jφ})|
-        for shift, style in ((0.0, "-"), (0.5 * np.pi, "--")):
-            d = (q * np.exp(1j * (phase + shift))).real
-            ax.plot(x, d[0:h:2], "b" + style, marker="." if shift == 0 else None, label="Y" if shift == 0 else None)
-            ax.plot(x, d[h::2], "r" + style, marker="." if shift == 0 else None, label="Z" if shift == 0 else None)
+        peak = np.abs((u * np.exp(1j * phase)).real).max()
+        scale = np.exp(1j * phase) / (peak if peak > 0 else 1.0)
+        h = q.shape[0] // 2
+        for shift, style in ((1.0, "-"), (1j, "--")):
+            ax.plot(
+                x, (Y * scale * shift).real, "b" + style, lw=1.3 if style == "-" else 0.9, label="Y" if style == "-" else None
+            )
+            ax.plot(
+                x, (Z * scale * shift).real, "r" + style, lw=1.3 if style == "-" else 0.9, label="Z" if style == "-" else None
+            )
+        ax.plot(xn, (q[0:h:2] * scale).real, "b.", ms=4)
+        ax.plot(xn, (q[h::2] * scale).real, "r.", ms=4)
         ax.axhline(0, color="k", lw=0.5)
-        ax.set_ylabel(f"{modes.whirl_speeds[i] * RPM:.0f} rpm", fontsize=8)
+        ax.plot(bearing_x, np.full(len(bearing_x), -1.1), "k^", ms=7, label="bearing" if i == 0 else None)
+        for j, xd in enumerate(disk_x):
+            ax.plot(
+                [xd, xd],
+                [-0.35, 0.35],
+                color="0.3",
+                lw=4,
+                alpha=0.6,
+                solid_capstyle="butt",
+                label="disk" if i == 0 and j == 0 else None,
+            )
+        ax.set_ylim(-1.25, 1.25)
+        ax.set_ylabel("normalised\ndeflection", fontsize=8)
+        whirl = modes.whirl_speeds[i] * s
+        ld = modes.log_decrements[i]
+        ax.set_title(
+            f"mode {i + 1}: {whirl:.1f} {speed_unit} ({'forward' if fwd[i] else 'backward'} relative to R), log decrement {ld:.3g}",
+            fontsize=8,
+        )
         ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=8)
-    axes[0].set_title(title + " (rotating frame; dashed: a quarter period later)", fontsize=10)
+    fig.legend(*axes[0].get_legend_handles_labels(), fontsize=7, ncol=4, loc="outside lower center")
+    fig.suptitle(f"{title} (rotating frame; dashed: a quarter period later)", fontsize=10)
     axes[-1].set_xlabel("axial position (m)")
-    return _save(fig, path)
+    return fig

@@ -99,6 +99,12 @@ class SimulationResult:
     message: str = ""
     info: dict = field(default_factory=dict)
 
+    def to_dataframe(self):
+        """A pandas DataFrame, one row per sample, SI columns (needs pandas; see :mod:`rotorsim.tables`)."""
+        from .tables import simulation_table, to_dataframe
+
+        return to_dataframe(simulation_table(self))
+
     @property
     def samples(self) -> int:
         return int(self.t.shape[0])
@@ -110,31 +116,13 @@ class SimulationResult:
         except ValueError:
             raise KeyError(f"node {node} is not in this result; recorded nodes: {list(self.nodes)}") from None
 
-    def order_amplitude(self, order: int = 1) -> np.ndarray:
-        """Order-tracked amplitude per sample and node (m): radius of the ``order``× circle.
-
-        The stationary motion p = y + jz is averaged against e^{−j·order·θ} over the last
-        revolution, |∫ p e^{−j·order·θ} dθ| / 2π over (θ − 2π, θ], which is what a tracking
-        filter on a run-up shows (1× for unbalance, 2× for the gravity response of an
-        asymmetric shaft).  NaN during the first revolution or if θ does not increase.
-        """
-        th = self.angle
-        out = np.full((self.samples, len(self.nodes)), np.nan)
-        if self.samples < 2 or np.any(np.diff(th) <= 0):
-            return out
-        p = self.stationary.y + 1j * self.stationary.z
-        f = p * np.exp(-1j * order * th)[:, None]
-        dth = np.diff(th)[:, None]
-        S = np.concatenate([np.zeros((1, f.shape[1])), np.cumsum(0.5 * (f[1:] + f[:-1]) * dth, axis=0)])
-        back = th - 2 * np.pi
-        ok = back >= th[0]
-        for k in range(f.shape[1]):
-            lo = np.interp(back[ok], th, S[:, k].real) + 1j * np.interp(back[ok], th, S[:, k].imag)
-            out[ok, k] = np.abs(S[ok, k] - lo) / (2 * np.pi)
-        return out
-
     def peaks(self) -> list[dict]:
-        """Largest stationary-frame radius of each node, with when it happened."""
+        """Largest stationary-frame radius sqrt(y² + z²) of each node, with when it happened.
+
+        The raw radius: it includes the static sag, start-up ringing and beating.  What
+        a tracking filter shows (1×, 2× amplitude and phase vs speed, and their peaks)
+        is in :mod:`rotorsim.orders`.
+        """
         out = []
         radius = self.stationary.radius()
         for k, node in enumerate(self.nodes):

@@ -10,6 +10,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from .assembly import assemble
+from .orders import order_summary
 from .results import SimulationResult
 from .scenario import Scenario, run_settings
 from .simulate import Progress, simulate
@@ -17,12 +18,18 @@ from .system import System
 
 
 def run_summary(result: SimulationResult) -> dict:
-    """The summary of a run: what ``--json`` prints and the log's final metadata record holds."""
+    """The summary of a run: what ``--json`` prints and the log's final metadata record holds.
+
+    ``peaks`` are the raw stationary radii (static sag and transients included,
+    :meth:`SimulationResult.peaks`); ``orders`` holds the tracking window and the 1× and
+    2× order-tracked peaks per node (amplitude, speed, phase; :func:`rotorsim.orders.order_summary`).
+    """
     return {
         "status": result.status,
         "samples": result.samples,
         "t_end_s": float(result.t[-1]) if result.samples else 0.0,
         "peaks": result.peaks(),
+        "orders": order_summary(result),
         "message": result.message,
     }
 

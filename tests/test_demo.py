@@ -1,7 +1,8 @@
 """The newcomer's path: `rotorsim demo` runs the main job and leaves every file it names.
 
 Reference: the files themselves (PNG signatures, a complete MCAP log read back by
-rotorsim.mcaplog) and the paper's Table 5 critical speeds in the summary.
+rotorsim.mcaplog), the paper's Table 5 critical speeds in the summary, and the order
+tracking of the logged samples (rotorsim.orders) for the order-tracked peaks it prints.
 """
 
 import json
@@ -10,6 +11,7 @@ import sys
 from pathlib import Path
 
 from rotorsim.mcaplog import read_run
+from rotorsim.orders import order_summary
 
 
 def test_demo(tmp_path):
@@ -30,6 +32,19 @@ def test_demo(tmp_path):
     assert run.complete and run.result.samples == summary["samples"]
     if "fmu" in files:
         assert Path(files["fmu"]).read_bytes()[:2] == b"PK"
+    # the order-tracked 1x peaks lie near the first critical speeds, not at the raw radius peaks
+    assert summary["orders"] == run.summary["orders"] == order_summary(run.result)
+    one = {p["node"]: p for p in summary["orders"]["peaks"] if p["order"] == 1}
+    assert 2556 < one[1]["speed_rpm"] < 2556 + 300  # the big disk at the first pair, lagging at 1500 rpm/s
+    assert 3792 < one[8]["speed_rpm"] < 3802 + 300  # the small disk at the second pair
+    # the suggested next commands write into the demo folder, and run
+    out = tmp_path / "d"
+    for command in summary["next"]:
+        argv = command.split()
+        assert argv[0] == "rotorsim" and all(Path(a).parent == out for a in argv if a.endswith((".png", ".csv", ".mcap")))
+    replay = subprocess.run([sys.executable, "-m", "rotorsim", *summary["next"][0].split()[1:]], capture_output=True, text=True)
+    assert replay.returncode == 0, replay.stderr
+    assert (out / "replay.png").read_bytes()[:4] == b"\x89PNG" and (out / "replay-orbit.png").is_file()
 
 
 def test_help_is_complete():
