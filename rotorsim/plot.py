@@ -49,18 +49,27 @@ def _color(i: int) -> str:
     return colors[i % len(colors)]
 
 
-def _speed_lines(ax, speeds, lo: float, hi: float, fmt: str, factor: float = 1.0, color="0.35", label=None) -> None:
-    """Dotted vertical lines at ``factor`` × each speed in [lo, hi], labelled at the top of ``ax``."""
+def _speed_lines(ax, speeds, lo: float, hi: float, fmt: str, color="0.35", label=None) -> None:
+    """Dotted vertical lines at the speeds in [lo, hi], labelled at the top of ``ax`` (near-equal ones share a line)."""
     first = True
     for group in _groups(speeds):
-        x = factor * float(np.mean(group))
+        x = float(np.mean(group))
         if not lo <= x <= hi:
             continue
         ax.axvline(x, color=color, ls=":", lw=0.9, label=label if first else None)
         first = False
-        text = "/".join(format(factor * g, fmt) for g in group)
-        ax.text(
-            x, 0.99, " " + text, rotation=90, va="top", ha="right", fontsize=7, color=color, transform=ax.get_xaxis_transform()
+        text = "/".join(format(g, fmt) for g in group)
+        ax.annotate(
+            text,
+            xy=(x, 1.0),
+            xycoords=("data", "axes fraction"),
+            xytext=(-2, -3),
+            textcoords="offset points",
+            rotation=90,
+            ha="right",
+            va="top",
+            fontsize=7,
+            color=color,
         )
 
 
@@ -159,8 +168,11 @@ def _local_peaks(y: np.ndarray, prominence: float = 0.25, decades: float | None 
         v = np.where(ok, y, 0.0)
         need = prominence * v.max()
     idx, _ = find_peaks(v, prominence=need)
-    # a maximum beside a gap (a masked band, the record's edge) is an edge, not a resonance
+    # a maximum beside a gap (a masked band) or near the ends of the data is an edge, not a resonance
     inner = ok[np.maximum(idx - 1, 0)] & ok[np.minimum(idx + 1, len(y) - 1)]
+    valid = np.flatnonzero(ok)
+    margin = 0.02 * (valid[-1] - valid[0])
+    inner &= (idx - valid[0] > margin) & (valid[-1] - idx > margin)
     return idx[inner]
 
 
@@ -262,6 +274,8 @@ def runup(result, critical_speeds=None, nodes=None, title="Run-up", speed_unit="
     x = sp if monotonic else result.t
     ok = track.valid
     shown = []
+    # a phase is drawn only where its order carries motion: 1e-3 of the largest tracked amplitude
+    floor = 1e-3 * max((np.nanmax(track.amplitude(n)[ok]) for n in (1, 2)), default=0.0) if ok.any() else 0.0
     for i, k in enumerate(cols):
         c = _color(i)
         one, two = (np.where(ok, track.amplitude(n)[:, k], np.nan) for n in (1, 2))
@@ -269,8 +283,8 @@ def runup(result, critical_speeds=None, nodes=None, title="Run-up", speed_unit="
         a1.plot(x, two, "--", color=c, lw=1.1, label=f"node {result.nodes[k]}, 2×")
         a1.plot(x, rad[:, k], lw=0.5, alpha=0.25, color=c)
         shown += [one, two, rad[:, k]]
-        for order, style in ((1, "-"), (2, "--")):
-            _phase_plot(a2, x, np.where(ok, track.phase(order)[:, k], np.nan), style, c, 1.0)
+        for order, amp, style in ((1, one, "-"), (2, two, "--")):
+            _phase_plot(a2, x, np.where(amp > floor, track.phase(order)[:, k], np.nan), style, c, 1.0)
         pk = _local_peaks(two, prominence=0.5)
         a1.plot(x[pk], two[pk], "v", color=c, ms=6, mec="k", mew=0.5)
     a1.plot([], [], color="0.5", lw=0.5, alpha=0.5, label="raw radius (incl. sag)")
