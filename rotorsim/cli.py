@@ -422,6 +422,10 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     s.set_defaults(func=cmd_replay)
     add_fmu_command(sub)
+    # -- design studies: sweep, sweep-plot (handlers in rotorsim/sweep/cli.py) --
+    from .sweep.cli import add_sweep_commands
+
+    add_sweep_commands(sub)
     return p
 
 

@@ -190,3 +190,48 @@ def mode_shapes(system, modes, path, count=4, title="Mode shapes"):
     axes[0].set_title(title + " (rotating frame; dashed: a quarter period later)", fontsize=10)
     axes[-1].set_xlabel("axial position (m)")
     return _save(fig, path)
+
+
+def sweep(table, path, xs, ys, color=None, title=None):
+    """Design-study scatter plots: each result column in ``ys`` against each varied key in ``xs``.
+
+    ``table`` is a sweep's results (pyarrow Table, one row per case); cases without a value
+    (failed) are left out and counted in the title. Log axes where a column spans more
+    than two decades of positive values.
+    """
+    plt = _plt()
+    cols = {c: table.column(c).to_pylist() for c in {*xs, *ys, *([color] if color else [])}}
+    status = table.column("status").to_pylist()
+
+    def num(v):
+        return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else np.nan
+
+    def logscale(v):
+        v = v[np.isfinite(v)]
+        return v.size > 1 and v.min() > 0 and v.max() / v.min() > 100
+
+    fig, axes = plt.subplots(len(ys), len(xs), figsize=(4.2 * len(xs), 3.2 * len(ys)), squeeze=False)
+    c = np.array([num(v) for v in cols[color]]) if color else None
+    for i, yname in enumerate(ys):
+        y = np.array([num(v) for v in cols[yname]])
+        for j, xname in enumerate(xs):
+            ax = axes[i, j]
+            x = np.array([num(v) for v in cols[xname]])
+            ok = np.isfinite(x) & np.isfinite(y)
+            sc = ax.scatter(x[ok], y[ok], s=14, c=None if c is None else c[ok], cmap="viridis", alpha=0.8)
+            bad = [k for k in range(len(status)) if status[k] not in ("ok", "unstable")]
+            if bad and np.isfinite(x[bad]).any():
+                ax.plot(x[bad], np.full(len(bad), np.nanmin(y) if np.isfinite(y).any() else 0), "rx", ms=5, label="not ok")
+                ax.legend(fontsize=7)
+            if logscale(x):
+                ax.set_xscale("log")
+            if logscale(y):
+                ax.set_yscale("log")
+            ax.set_xlabel(xname, fontsize=8)
+            ax.set_ylabel(yname, fontsize=8)
+            ax.grid(alpha=0.3)
+            if c is not None and j == len(xs) - 1:
+                fig.colorbar(sc, ax=ax, label=color)
+    n_bad = sum(1 for s in status if s not in ("ok", "unstable"))
+    fig.suptitle((title or "Sweep") + f": {len(status)} cases" + (f", {n_bad} not ok (red x)" if n_bad else ""), fontsize=10)
+    return _save(fig, path)
