@@ -218,7 +218,8 @@ def sweep(table, path, xs, ys, color=None, title=None):
             ax = axes[i, j]
             x = np.array([num(v) for v in cols[xname]])
             ok = np.isfinite(x) & np.isfinite(y)
-            sc = ax.scatter(x[ok], y[ok], s=14, c=None if c is None else c[ok], cmap="viridis", alpha=0.8)
+            colours = {} if c is None else {"c": c[ok], "cmap": "viridis"}
+            sc = ax.scatter(x[ok], y[ok], s=14, alpha=0.8, **colours)
             bad = [k for k in range(len(status)) if status[k] not in ("ok", "unstable")]
             if bad and np.isfinite(x[bad]).any():
                 ax.plot(x[bad], np.full(len(bad), np.nanmin(y) if np.isfinite(y).any() else 0), "rx", ms=5, label="not ok")

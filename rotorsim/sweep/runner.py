@@ -77,13 +77,10 @@ def local_cluster(workers: int | None = None):
     from distributed import LocalCluster
 
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
-    return LocalCluster(
-        n_workers=workers or cores,
-        threads_per_worker=1,
-        processes=True,
-        dashboard_address=":0" if _have_bokeh() else None,
-        silence_logs=logging.ERROR,
+    dashboard = (
+        {"dashboard_address": ":0"} if _have_bokeh() else {"dashboard_address": None, "scheduler_kwargs": {"dashboard": False}}
     )
+    return LocalCluster(n_workers=workers or cores, threads_per_worker=1, processes=True, silence_logs=logging.ERROR, **dashboard)
 
 
 def _failed_row(sweep: Sweep, index: int, exc: BaseException) -> dict:
@@ -240,6 +237,12 @@ def run_sweep(
         if interrupted:
             raise SweepInterrupted(run) from None
     return run
+
+
+def run_serial(sweep: Sweep, out_dir: str | os.PathLike | None = None, time_limit_s: float | None = None) -> list[dict]:
+    """Every case in a plain loop in this process, without Dask: the rows, in case order."""
+    base = prepare(sweep)
+    return [run_case(base, i, None if out_dir is None else str(out_dir), time_limit_s) for i in range(len(sweep))]
 
 
 def summarize(sweep: Sweep, table) -> dict:
