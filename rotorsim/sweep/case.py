@@ -24,9 +24,17 @@ from pathlib import Path
 
 import numpy as np
 
+# Imported here, not in the case: a worker's first case must not spend its time limit on imports.
 from ..analysis import RPM
+from ..analysis.critical import critical_speeds
+from ..analysis.forced import response_sweep
+from ..analysis.modal import whirl
+from ..analysis.stability import stability_map
+from ..assembly import assemble
 from ..model import Rotor
 from ..results import SimulationResult
+from ..runs import run_scenario
+from ..scenario import loads
 from ..system import System
 from .spec import Sweep
 
@@ -136,23 +144,15 @@ def stability_summary(data: dict) -> dict:
 def _analyse(name: str, opts: dict, scenario, system: System, mcap: Path | None) -> tuple[dict, str, str]:
     """Run one analysis: (summary numbers, status, message)."""
     if name == "runup":
-        from ..runs import run_scenario
-
         result = run_scenario(scenario, system=system, out=mcap)
         numbers = {"runup_status": result.status, **runup_summary(result, opts["nodes"], opts["orders"])}
         return numbers, result.status, result.message
     if name == "stability":
-        from ..analysis.stability import stability_map
-
         return stability_summary(stability_map(system, _speeds(opts["speeds_rpm"]), refine=opts["refine"])), "ok", ""
     if name == "critical":
-        from ..analysis.critical import critical_speeds
-
         crit = critical_speeds(system) * RPM
         return {f"critical_{i + 1}_rpm": float(crit[i]) if i < len(crit) else math.nan for i in range(opts["count"])}, "ok", ""
     if name == "whirl":
-        from ..analysis.modal import whirl
-
         out = {}
         for s in opts["speeds_rpm"]:
             modes = whirl(system, s / RPM)
@@ -162,8 +162,6 @@ def _analyse(name: str, opts: dict, scenario, system: System, mcap: Path | None)
                 out[f"whirl_{s:g}rpm_mode{i + 1}_log_decrement"] = float(ld[i]) if i < len(ld) else math.nan
         return out, "ok", ""
     # response
-    from ..analysis.forced import response_sweep
-
     system.require_isotropic("forced response")
     resp = response_sweep(system, _speeds(opts["speeds_rpm"]), nodes=opts["nodes"], gravity=scenario.gravity)
     sp = resp.speed * RPM
@@ -195,9 +193,6 @@ class Base:
 
 def prepare(sweep: Sweep) -> Base:
     """Load and assemble the base scenario."""
-    from ..assembly import assemble
-    from ..scenario import loads
-
     rotor = loads(sweep.base_text, sweep.base_path).rotor
     return Base(sweep, rotor, assemble(rotor))
 
@@ -216,8 +211,6 @@ def run_case(base: Base, index: int, out_dir: str | None = None, time_limit_s: f
     Never raises for a problem of the case: the row records ``status`` and a one-line
     ``error``.  ``out_dir`` is where per-case MCAP logs go (``[keep] mcap = true``).
     """
-    from ..assembly import assemble
-
     sweep = base.sweep
     t0 = time.perf_counter()
     case = sweep.case(index)

@@ -1,8 +1,8 @@
 """The results table of a sweep: Parquet parts written as cases finish, one table at the end.
 
-``DIR/parts/part-*.parquet`` receive the rows of finished cases as they arrive (a part
-at least every :data:`FLUSH_S` seconds while rows come in), each written to a temporary
-name and renamed, so a part on disk is always whole: a sweep killed at any moment keeps
+``DIR/parts/part-*.parquet`` receive the rows of finished cases as they arrive (a row is
+on disk at most :data:`FLUSH_S` seconds after its case finished), each part written to a
+temporary name and renamed, so a part on disk is always whole: a sweep killed at any moment keeps
 every case of every part written.  ``DIR/results.parquet`` is the consolidated table, one
 row per case of the sweep in case order, written at the end of a run (also an
 interrupted one) and by ``--resume``; rows are matched to cases by the case's content
@@ -12,6 +12,7 @@ hash, and where a hash has several rows (a case re-run) the last written wins.
 from __future__ import annotations
 
 import os
+import threading
 import time
 from pathlib import Path
 
@@ -73,28 +74,38 @@ class ResultStore:
         self.parts = self.dir / "parts"
         self.keys = keys
         self.pending: list[dict] = []
-        self.last_flush = time.monotonic()
         self.seq = 0
+        self.lock = threading.Lock()
+        self.timer: threading.Timer | None = None
 
     def has_results(self) -> bool:
         return (self.dir / RESULTS).exists() or any(self.parts.glob("part-*.parquet"))
 
     def add(self, row: dict) -> None:
-        """Queue one finished case; written within :data:`FLUSH_S` seconds."""
-        self.pending.append(row)
-        if len(self.pending) >= FLUSH_ROWS or time.monotonic() - self.last_flush >= FLUSH_S:
+        """Queue one finished case; it is on disk within :data:`FLUSH_S` seconds (a timer thread)."""
+        with self.lock:
+            self.pending.append(row)
+            full = len(self.pending) >= FLUSH_ROWS
+            if not full and self.timer is None:
+                self.timer = threading.Timer(FLUSH_S, self.flush)
+                self.timer.daemon = True
+                self.timer.start()
+        if full:
             self.flush()
 
     def flush(self) -> None:
         """Write the queued rows as one part."""
-        self.last_flush = time.monotonic()
-        if not self.pending:
-            return
-        self.parts.mkdir(parents=True, exist_ok=True)
-        self.seq += 1
-        name = f"part-{time.time_ns():020d}-{os.getpid()}-{self.seq:06d}.parquet"
-        _write_atomic(to_table(self.pending, self.keys), self.parts / name)
-        self.pending = []
+        with self.lock:
+            if self.timer is not None:
+                self.timer.cancel()
+                self.timer = None
+            if not self.pending:
+                return
+            self.parts.mkdir(parents=True, exist_ok=True)
+            self.seq += 1
+            name = f"part-{time.time_ns():020d}-{os.getpid()}-{self.seq:06d}.parquet"
+            _write_atomic(to_table(self.pending, self.keys), self.parts / name)
+            self.pending = []
 
     def _files(self) -> list[Path]:
         """The consolidated table first, then the parts in the order they were written."""
