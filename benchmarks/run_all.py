@@ -386,6 +386,12 @@ def render(meta):
         w("")
         L.extend(runup_md.rstrip().splitlines())
         w("")
+    sweep_md = HERE / "sweep.md"  # benchmarks/sweep_throughput.py, run on its own (about 30 min)
+    if sweep_md.exists():
+        w("## Sweeps on Dask (benchmarks/sweep_throughput.py)")
+        w("")
+        L.extend(sweep_md.read_text().rstrip().splitlines())
+        w("")
     w("## Files")
     w("")
     w(

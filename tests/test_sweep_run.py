@@ -64,7 +64,7 @@ def same(a, b) -> bool:
     return a == b and type(a) is type(b)
 
 
-def rows_equal(t1, t2, drop=("wall_s",)) -> None:
+def rows_equal(t1, t2, drop=("wall_s", "cpu_s")) -> None:
     r1, r2 = t1.to_pylist(), t2.to_pylist()
     assert len(r1) == len(r2)
     for a, b in zip(r1, r2):

@@ -20,6 +20,7 @@ import pytest
 from rotorsim.scenario import ScenarioError, loads
 from rotorsim.sweep.spec import SweepError, check_key, load_sweep, loads_sweep, parse_key, set_key
 
+from .conftest import SCENARIOS
 from .sweep_helpers import CROSSED, write_base, write_sweep
 
 
@@ -286,3 +287,10 @@ def test_base_errors_are_reported(tmp_path):
         loads_sweep(
             'base = "nosim.toml"\n[[grid]]\nkey = "bearings[1].k"\nvalues = [1.0]\n[analyses.runup]\n', "s.toml", tmp_path
         )
+
+
+@pytest.mark.parametrize("name, cases", [("bearing_stiffness.toml", 10), ("unbalance_montecarlo.toml", 200)])
+def test_shipped_sweeps_load(name, cases):
+    sweep = load_sweep(SCENARIOS / "sweeps" / name)
+    assert len(sweep) == cases
+    sweep.load_case(sweep.case(len(sweep) - 1))

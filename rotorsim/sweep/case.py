@@ -212,7 +212,7 @@ def run_case(base: Base, index: int, out_dir: str | None = None, time_limit_s: f
     ``error``.  ``out_dir`` is where per-case MCAP logs go (``[keep] mcap = true``).
     """
     sweep = base.sweep
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.thread_time()
     case = sweep.case(index)
     row: dict = {"case": index, "hash": case.hash, **case.values, "status": "ok", "error": ""}
     numbers: dict = {}
@@ -241,4 +241,5 @@ def run_case(base: Base, index: int, out_dir: str | None = None, time_limit_s: f
         row["error"] = where + _one_line(exc)
     row.update(numbers)
     row["wall_s"] = time.perf_counter() - t0
+    row["cpu_s"] = time.thread_time() - c0  # this thread's CPU: the case's cost, whatever the load
     return row

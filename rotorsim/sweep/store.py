@@ -24,7 +24,7 @@ FLUSH_ROWS = 2000
 RESULTS = "results.parquet"
 FIRST = ("case", "hash")
 STATUS = ("status", "error")
-LAST = ("wall_s",)
+LAST = ("wall_s", "cpu_s")
 
 
 def _pa():
