@@ -83,4 +83,4 @@ values = [2500.0, 3000.0]
 )
 
 #: Local clusters without the diagnostics server (bokeh is not a dependency).
-NO_DASHBOARD = {"dashboard_address": None, "scheduler_kwargs": {"dashboard": False}}
+NO_DASHBOARD = {"dashboard_address": ":0", "scheduler_kwargs": {"dashboard": False}}

@@ -29,8 +29,8 @@ from rotorsim.cli import main
 from rotorsim.runs import run_scenario
 from rotorsim.scenario import load
 from rotorsim.sweep import load_sweep
-from rotorsim.sweep.runner import run_serial, run_sweep
-from rotorsim.sweep.store import read_results, to_table
+from rotorsim.sweep.runner import run_sweep
+from rotorsim.sweep.store import read_results
 
 from .conftest import RPM
 from .sweep_helpers import MIXED, NO_DASHBOARD, write_sweep
@@ -73,6 +73,22 @@ def rows_equal(t1, t2, drop=("wall_s", "cpu_s")) -> None:
         assert not bad, f"case {a['case']}: {bad}"
 
 
+def direct_order_peaks(result) -> dict:
+    """The order-tracked peaks of a direct run, by column name (the reference for runup_summary).
+
+    When rotorsim.orders replaces SimulationResult.order_amplitude, this becomes a loop over
+    rotorsim.orders.order_peaks(result) (with the phase columns), as runup_summary does.
+    """
+    out = {}
+    for order in (1, 2):
+        amp = result.order_amplitude(order)
+        for k, node in enumerate(result.nodes):
+            i = int(np.nanargmax(amp[:, k]))
+            out[f"runup_node{node}_{order}x_peak_m"] = amp[i, k]
+            out[f"runup_node{node}_{order}x_peak_speed_rpm"] = result.speed[i] * RPM
+    return out
+
+
 def test_every_case_equals_a_direct_run(mixed, tmp_path, capsys):
     folder, path, sweep, run, table = mixed
     rows = table.to_pylist()
@@ -91,12 +107,8 @@ def test_every_case_equals_a_direct_run(mixed, tmp_path, capsys):
         for p in result.peaks():
             assert r[f"runup_node{p['node']}_peak_m"] == p["amplitude_m"]
             assert r[f"runup_node{p['node']}_peak_speed_rpm"] == p["speed_rpm"]
-        for order in (1, 2):
-            amp = result.order_amplitude(order)
-            for k, node in enumerate(result.nodes):
-                i = int(np.nanargmax(amp[:, k]))
-                assert r[f"runup_node{node}_{order}x_peak_m"] == amp[i, k]
-                assert r[f"runup_node{node}_{order}x_peak_speed_rpm"] == result.speed[i] * RPM
+        for column, value in direct_order_peaks(result).items():
+            assert r[column] == value, column
         crit = critical_speeds(system) * RPM
         assert [r[f"critical_{j}_rpm"] for j in range(1, 5)] == list(crit[:4])
         modes = whirl(system, 3000.0 / RPM)
@@ -141,12 +153,13 @@ def test_every_case_equals_a_direct_run(mixed, tmp_path, capsys):
 
 
 def test_same_table_whatever_the_number_of_workers(mixed):
-    """2 workers (fixture), 1 worker (the default local cluster, sized by hand), and a plain loop: one table."""
+    """2 workers (fixture) and 1 worker (the default local cluster, sized by hand): one table.
+
+    (The plain loop is the direct run of the previous test, case by case.)"""
     folder, path, sweep, run, table2 = mixed
     one = run_sweep(sweep, folder / "one", workers=1)
     assert one.ran == 6 and one.workers == 1
     rows_equal(read_results(one.table), table2)
-    rows_equal(to_table(run_serial(sweep), sweep.keys), table2)
 
 
 def test_summary_on_stdout(mixed, capsys):

@@ -204,5 +204,14 @@ def cmd_sweep_plot(args) -> None:
     if not ys:
         raise ValueError(f"{args.results}: no result column to plot; give --y COLUMN")
     default = Path(args.results) / "sweep.png" if Path(args.results).is_dir() else Path(args.results).with_suffix(".png")
-    path = plot.sweep(table, args.output or default, xs, ys, color=args.color)
+    title = None
+    folder = Path(args.results) if Path(args.results).is_dir() else Path(args.results).parent
+    if (folder / "sweep.toml").exists():  # the copy the sweep keeps of its file
+        import tomllib
+
+        try:
+            title = tomllib.loads((folder / "sweep.toml").read_text(encoding="utf-8")).get("title")
+        except (tomllib.TOMLDecodeError, UnicodeDecodeError):
+            title = None
+    path = plot.sweep(table, args.output or default, xs, ys, color=args.color, title=title if isinstance(title, str) else None)
     print(f"plot: {path}")

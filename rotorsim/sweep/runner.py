@@ -77,8 +77,9 @@ def local_cluster(workers: int | None = None):
     from distributed import LocalCluster
 
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    # A free port for the scheduler's HTTP server (8787 may be another cluster's); the dashboard needs bokeh.
     dashboard = (
-        {"dashboard_address": ":0"} if _have_bokeh() else {"dashboard_address": None, "scheduler_kwargs": {"dashboard": False}}
+        {"dashboard_address": ":0"} if _have_bokeh() else {"dashboard_address": ":0", "scheduler_kwargs": {"dashboard": False}}
     )
     return LocalCluster(n_workers=workers or cores, threads_per_worker=1, processes=True, silence_logs=logging.ERROR, **dashboard)
 
@@ -182,6 +183,16 @@ def run_sweep(
             dashboard = client.dashboard_link if _have_bokeh() else None
             tag = uuid.uuid4().hex[:8]
             base = client.submit(prepare, sweep, key=f"rotorsim-base-{tag}", pure=False)
+            try:  # a cluster whose workers cannot run rotorsim fails here once, not in every case's row
+                base.result()
+            except Exception as exc:
+                where = scheduler or "the local cluster"
+                raise SweepError(
+                    where,
+                    "",
+                    f"the workers cannot prepare the base model ({type(exc).__name__}: {exc}); "
+                    'they need rotorsim with its sweep extra: pip install "rotorsim[sweep]"',
+                ) from None
             window = max(16, 4 * threads)
             queue = iter(todo)
             in_flight: dict = {}
