@@ -166,8 +166,8 @@ def cmd_sweep(args) -> None:
     else:
         rate = f", {run.ran / run.wall_s:.3g} cases/s" if run.ran and run.wall_s > 0 else ""
         rows = [
-            f"{sweep.title}: {run.total} cases, {run.ran} run now on {run.workers} workers in {run.wall_s:.1f} s{rate}"
-            + (f", {run.skipped} already done" if run.skipped else ""),
+            f"{sweep.title}: {run.total} cases, {run.ran} run now on {run.workers} worker{'s' if run.workers != 1 else ''} "
+            f"in {run.wall_s:.1f} s{rate}" + (f", {run.skipped} already done" if run.skipped else ""),
             "  status: " + ", ".join(f"{k} {v}" for k, v in sorted(info["counts"].items())),
         ]
         if "worst" in info:

@@ -39,7 +39,7 @@ class Progress:
     done: int  # cases finished in this run
     skipped: int  # cases already in the table (--resume)
     counts: dict = field(default_factory=dict)  # status -> cases finished in this run
-    elapsed_s: float = 0.0
+    elapsed_s: float = 0.0  # since the first case was submitted
     dashboard: str | None = None
 
 
@@ -193,6 +193,7 @@ def run_sweep(
                     f"the workers cannot prepare the base model ({type(exc).__name__}: {exc}); "
                     'they need rotorsim with its sweep extra: pip install "rotorsim[sweep]"',
                 ) from None
+            t_cases = time.perf_counter()  # rates and ETAs from here, not from the cluster's start
             window = max(16, 4 * threads)
             queue = iter(todo)
             in_flight: dict = {}
@@ -225,7 +226,7 @@ def run_sweep(
                 if on_row is not None:
                     on_row(row)
                 if progress is not None:
-                    progress(Progress(len(sweep), ran, skipped, dict(counts), time.perf_counter() - t0, dashboard))
+                    progress(Progress(len(sweep), ran, skipped, dict(counts), time.perf_counter() - t_cases, dashboard))
                 if time.monotonic() - last_size > 5.0:  # the cluster may have grown or shrunk
                     last_size = time.monotonic()
                     window = max(16, 4 * (sum(client.nthreads().values()) or 1))
