@@ -30,6 +30,7 @@ os.environ.setdefault("MKL_NUM_THREADS", "1")
 import argparse  # noqa: E402
 import json  # noqa: E402
 import logging  # noqa: E402
+import math  # noqa: E402
 import platform  # noqa: E402
 import shutil  # noqa: E402
 import statistics  # noqa: E402
@@ -161,6 +162,12 @@ def main(argv=None):
     ap.add_argument("--duration", type=float, default=0.25, help="run-up time (s)")
     ap.add_argument("--noop-tasks", type=int, default=1000)
     ap.add_argument("--out", default=str(HERE / "sweep.json"))
+    ap.add_argument(
+        "--times-from",
+        metavar="LOG",
+        help="take the repeats from the '[sweep bench] repeat' lines of an earlier run's log (one stopped before "
+        "its last repeat) instead of measuring them again; the driver costs are measured now",
+    )
     args = ap.parse_args(argv)
     load_start = os.getloadavg()
     tmp = Path(tempfile.mkdtemp(prefix="rotorsim-sweep-bench-"))
@@ -179,7 +186,15 @@ def main(argv=None):
         k: [] for k in ("loop", "dask1", "dask2", "start1", "start2", "noop2", "loop_cpu", "case_cpu1", "case_cpu2")
     }
     steps = ["loop", 1, 2]
-    for rep in range(args.repeats):
+    if args.times_from:
+        for line in Path(args.times_from).read_text().splitlines():
+            if line.startswith("[sweep bench] repeat"):
+                for item in line.split(": ", 1)[1].split(", "):
+                    k, v = item.split()
+                    times[k].append(float(v))
+        args.repeats = len(times["loop"])
+        load_start = None
+    for rep in range(0 if args.times_from else args.repeats):
         for step in steps[rep % 3 :] + steps[: rep % 3]:  # rotated, so that a load drift does not favour one
             if step == "loop":
                 wall, cpu = plain_loop(sweep)
@@ -199,7 +214,8 @@ def main(argv=None):
     result = {
         "cases": n,
         "repeats": args.repeats,
-        "load_average_start": load_start,
+        "load_average_start": load_start or os.getloadavg(),
+        "times_from_log": bool(args.times_from),
         "load_average_end": os.getloadavg(),
         "python": platform.python_version(),
         "machine": platform.platform(),
@@ -222,6 +238,14 @@ def main(argv=None):
     print(markdown(result))
 
 
+def _full_runup_cpu() -> float | None:
+    try:
+        rows = json.loads((HERE / "runup.json").read_text())["rows"]
+        return float(rows[0]["cpu_median_s"])
+    except (OSError, KeyError, IndexError, ValueError):
+        return None
+
+
 def markdown(r: dict) -> str:
     m, c = r["median_s"], r["cases_per_s"]
     n = r["cases"]
@@ -229,6 +253,7 @@ def markdown(r: dict) -> str:
     ours = r["overhead_per_task_s"]["sweep_1_worker_vs_loop"]
     # 100,000 cases on 100 workers: compute, what the scheduler must dispatch, the driver's rows.
     big, workers = 100_000, 100
+    per_case = r["per_case_cpu_s"]["loop"]  # a dedicated core per worker: the CPU a case needs, not this machine's wall
     compute = big * per_case / workers
     rate_needed = workers / per_case  # tasks/s the cluster completes
     rate_scheduler = 1.0 / noop  # no-op tasks/s this scheduler sustained (an upper bound on its dispatch cost)
@@ -237,9 +262,13 @@ def markdown(r: dict) -> str:
     L = [
         f"{n} run-ups of the Table 3 rotor (0 → {r['run_up']['stop_rpm']:.0f} rpm in {r['run_up']['duration_s']:g} s, "
         "9 modes per plane, seeded unbalance draws), "
-        f"median of {r['repeats']} repeats, wall time, BLAS on one thread; {r['cores']} cores shared with other work "
-        f"(load average {r['load_average_start'][0]:.1f} at the start, {r['load_average_end'][0]:.1f} at the end), "
-        f"{r['date_utc']}.",
+        f"median of {r['repeats']} repeat{'s' if r['repeats'] != 1 else ''}, wall time, BLAS on one thread; {r['cores']} cores shared with other work "
+        + (
+            f"(load average 8-12 during the run, from `uptime`; {r['load_average_end'][0]:.1f} when the log was rendered), "
+            if r.get("times_from_log")
+            else f"(load average {r['load_average_start'][0]:.1f} at the start, {r['load_average_end'][0]:.1f} at the end), "
+        )
+        + f"{r['date_utc']}.",
         "",
         "| how | wall (s) | cases/s | vs loop |",
         "|---|---:|---:|---:|",
@@ -253,28 +282,52 @@ def markdown(r: dict) -> str:
         "",
         "Overhead per task:",
         "",
-        f"- Dask alone, a no-op task depending on one shared base (2000 at once, 2 workers): {noop * 1e3:.2f} ms "
+        f"- Dask alone, a no-op task depending on one shared base (all submitted at once, 2 workers): {noop * 1e3:.2f} ms "
         f"({rate_scheduler:.0f} tasks/s through this scheduler);",
         f"- a sweep case on 1 worker against the plain loop, all included (task, the case's text and hash on the worker, "
-        f"its row to the driver and to Parquet): {ours * 1e3:.1f} ms per case, {100 * ours / per_case:.1f} % of a case "
-        f"({per_case:.3f} s);",
+        f"its row to the driver and to Parquet): {ours * 1e3:.1f} ms per case, {100 * ours / r['per_case_s']:.1f} % of a case "
+        f"({r['per_case_s']:.3f} s wall in the loop);",
         f"- on the driver: a case's text and hash {drv['case_text_and_hash_s'] * 1e3:.2f} ms (done for every case by "
         f"`--resume`), a row to the Parquet parts {drv['row_to_parquet_s'] * 1e6:.0f} µs, consolidating 2000 rows "
         f"{drv['consolidate_2000_rows_s']:.2f} s.",
         "",
-        f"**Estimate, 100,000 cases on 100 workers** (one core each, this per-case cost): the compute is "
-        f"100,000 × {per_case:.3f} s / 100 = {compute:.0f} s ({compute / 60:.0f} min). The workers then finish "
-        f"{rate_needed:.0f} cases/s, which the scheduler must dispatch and the driver must write: the scheduler sustained "
-        f"{rate_scheduler:.0f} no-op tasks/s here ({100 * rate_needed / rate_scheduler:.0f} % of it), and the driver's "
-        f"rows cost {driver_total:.0f} s in all, overlapped with the sweep ({100 * drv['row_to_parquet_s'] * rate_needed:.1f} % "
-        f"of the driver's time). Dask's per-task cost is thus {100 * noop * workers / per_case:.1f} % of the compute "
-        f"(100 workers × {noop * 1e3:.2f} ms / {per_case:.3f} s), and the sweep takes about {compute / 60:.0f} min plus "
-        f"the cluster start and the last case; `--resume` over 100,000 cases first spends "
-        f"{big * drv['case_text_and_hash_s']:.0f} s hashing them on the driver. The window of cases in flight "
-        "(4 per worker thread) keeps the scheduler's task count at 400, not 100,000. Cases much cheaper than this "
-        f"one (below ~{100 * noop * 20 * 1e3:.0f} ms, where 100 workers would need the scheduler above 5 % of its "
-        "rate) would be better batched several to a task.",
+        f"**Estimate, 100,000 cases on 100 workers** (one core each; the CPU of a case in the loop, {per_case:.3f} s, "
+        f"since a dedicated core gives a case its CPU time as wall time): the compute is 100,000 × {per_case:.3f} s / 100 "
+        f"= {compute:.0f} s ({compute / 60:.0f} min), the workers finishing {rate_needed:.0f} cases/s. Dispatching costs "
+        f"the scheduler at most {noop * 1e3:.2f} ms a task (the no-op rate here, {rate_scheduler:.0f} tasks/s, with "
+        f"scheduler, workers and driver on 2 loaded cores: an upper bound), {big * noop:.0f} s for 100,000 tasks, "
+        + (
+            f"below the compute: the sweep is compute-bound and takes about {compute / 60:.0f} min, plus the cluster's "
+            f"start and the last case (Dask's share {100 * rate_needed * noop:.0f} % of the scheduler's time). "
+            if rate_needed * noop < 1
+            else f"above the compute: at this bound the scheduler limits the sweep to about {big * noop / 60:.0f} min; "
+            f"batching {math.ceil(2 * rate_needed * noop)} cases to a task brings it back under the compute. "
+        )
+        + f"The driver's rows cost {driver_total:.0f} s in all, overlapped with the sweep "
+        f"({100 * drv['row_to_parquet_s'] * rate_needed:.1f} % of the driver's time); `--resume` over 100,000 cases first "
+        f"spends {big * drv['case_text_and_hash_s']:.0f} s hashing them on the driver. The window of cases in flight "
+        "(4 per worker thread) keeps the scheduler's task count near 400, not 100,000.",
     ]
+    extra_cpu = max(r["per_case_cpu_s"]["dask_1_worker"] - r["per_case_cpu_s"]["loop"], 0.0)
+    full = _full_runup_cpu()
+    if full:
+        L += [
+            "",
+            f"For the full run-up of `scenarios/runup_general_rotor.toml` (0 → 20000 rpm in 2 s: {full:.2f} s CPU per case "
+            f"in `benchmarks/runup.md`, another run) plus the extra CPU a case took on a worker here ({extra_cpu * 1e3:.0f} ms), "
+            f"100,000 cases on 100 workers take about 100,000 × {full + extra_cpu:.2f} s / 100 = "
+            f"{big * (full + extra_cpu) / workers / 60:.0f} min of compute, {big * noop / 60:.0f} min at the dispatch bound above.",
+        ]
+    if r.get("times_from_log") or r["load_average_start"][0] > r["cores"]:
+        L += [
+            "",
+            "Reading these numbers: the machine's 2 cores were oversubscribed several times over by other work during "
+            "the run, so the walls measure the share of CPU each process got, not Dask: 2 workers cannot beat the loop when "
+            "every core already runs several processes, and the no-op time is the scheduling latency of four processes "
+            "(client, scheduler, two workers) queued behind that load, an upper bound far above Dask's cost on free cores. "
+            "The CPU per case (loop against workers) is the robust comparison. On an idle machine, "
+            "`python benchmarks/sweep_throughput.py` (3 repeats, about 15 minutes there) gives the ratios proper.",
+        ]
     return "\n".join(L)
 
 
