@@ -15,6 +15,7 @@ from . import __version__
 from .analysis import RPM
 
 EPILOG = "Speeds on the command line are in rpm. Scenario format: docs/scenario-format.md."
+FORCE_HELP = "overwrite output files that exist (never the input files)"
 
 
 class CliError(Exception):
@@ -211,21 +212,39 @@ class _ProgressBar:
 
 
 class Terminated(BaseException):
-    """SIGTERM during a run: unwinds like Ctrl-C so that logs are closed properly."""
+    """SIGTERM during a command: unwinds like Ctrl-C so that logs are closed and exports discarded."""
 
 
 def _on_sigterm(signum, frame):
     raise Terminated()
 
 
-def cmd_simulate(args) -> None:
-    import signal
+def _distinct_outputs(**paths) -> None:
+    """Refuse two options that name the same output file (one would overwrite the other)."""
+    seen: dict[str, str] = {}
+    for option, path in paths.items():
+        if not path:
+            continue
+        real = os.path.realpath(path)
+        if real in seen:
+            raise CliError(f"--{seen[real]} and --{option} name the same file {path}; give them different names")
+        seen[real] = option
 
+
+def _check_outputs(*paths) -> None:
+    """Refuse, before any work, outputs that exist (without --force) or that are inputs."""
+    from .safeio import check_output
+
+    for path in paths:
+        if path:
+            check_output(path)
+
+
+def cmd_simulate(args) -> None:
     from .runs import run_scenario, run_summary
 
-    if hasattr(signal, "SIGTERM"):
-        signal.signal(signal.SIGTERM, _on_sigterm)
-
+    _distinct_outputs(out=args.out, plot=args.plot)
+    _check_outputs(args.out, args.plot)
     scenario, system = _load(args.scenario)
     bar = _ProgressBar(enabled=not args.quiet and (sys.stderr.isatty() or os.environ.get("ROTORSIM_PROGRESS") == "1"))
     try:
@@ -259,6 +278,11 @@ def cmd_simulate(args) -> None:
 def cmd_replay(args) -> None:
     from .mcaplog import export_csv, read_run, summarize
 
+    orbit = None
+    if args.plot:
+        orbit = (args.plot[:-4] if args.plot.endswith(".png") else args.plot) + "-orbit.png"
+    _distinct_outputs(log=args.log, csv=args.csv, plot=args.plot, orbit=orbit)
+    _check_outputs(args.csv, args.plot, orbit)
     run = read_run(args.log)
     info = summarize(run)
     res = run.result
@@ -271,14 +295,13 @@ def cmd_replay(args) -> None:
     if args.plot and res.samples:
         from . import plot
 
-        base = args.plot[:-4] if args.plot.endswith(".png") else args.plot
         speed_rpm = res.speed * RPM
         if res.samples > 1 and np.ptp(speed_rpm) > 1.0:
             plot.runup(res, args.plot, title=f"Replay: {run.scenario_name}")
         else:
             plot.traces(res, args.plot, title=f"Replay: {run.scenario_name}")
-        plot.orbit(res, base + "-orbit.png", node=res.nodes[len(res.nodes) // 2], title=f"Orbit: {run.scenario_name}")
-        out["plots"] = [args.plot, base + "-orbit.png"]
+        plot.orbit(res, orbit, node=res.nodes[len(res.nodes) // 2], title=f"Orbit: {run.scenario_name}")
+        out["plots"] = [args.plot, orbit]
     rows = [
         f"{args.log}: {run.scenario_name}",
         f"  status:  {info['status']}{'' if run.complete else '  (the run did not finish or the file is damaged)'}",
@@ -301,13 +324,17 @@ def cmd_demo(args) -> None:
     from .analysis.modal import campbell
     from .assembly import assemble
     from .runs import run_scenario
+    from .safeio import atomic_output
     from .scenario import load, run_settings
 
     t_start = time.perf_counter()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     scen_path = out / "demo.toml"
-    scen_path.write_text(files("rotorsim.data").joinpath("demo.toml").read_text(encoding="utf-8"), encoding="utf-8")
+    with atomic_output(scen_path) as written:
+        Path(written.temporary).write_text(
+            files("rotorsim.data").joinpath("demo.toml").read_text(encoding="utf-8"), encoding="utf-8"
+        )
     scenario = load(scen_path)
     rs = run_settings(scenario)
     system = assemble(scenario.rotor)
@@ -375,6 +402,7 @@ def build_parser() -> argparse.ArgumentParser:
             s.add_argument("--speeds", type=_speeds, required=True, metavar="START:STOP:COUNT", help="spin speeds in rpm")
         if plot:
             s.add_argument("--plot", metavar="FILE.png", help="write a PNG figure")
+            s.add_argument("--force", action="store_true", help=FORCE_HELP)
         s.add_argument("--json", action="store_true", help="print one JSON object on stdout")
         s.set_defaults(func=func)
         return s
@@ -406,6 +434,7 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=EPILOG,
     )
     s.add_argument("--out", default="rotorsim-demo", metavar="DIR", help="output folder (default ./rotorsim-demo)")
+    s.add_argument("--force", action="store_true", help="overwrite the files of an earlier demo in DIR")
     s.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.set_defaults(func=cmd_demo)
@@ -419,14 +448,31 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("log", metavar="RUN.mcap", help="MCAP log")
     s.add_argument("--csv", metavar="OUT.csv", help="export every sample to CSV")
     s.add_argument("--plot", metavar="OUT.png", help="amplitude vs speed (run-ups) or time traces, plus an orbit")
+    s.add_argument("--force", action="store_true", help=FORCE_HELP)
     s.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     s.set_defaults(func=cmd_replay)
-    add_fmu_command(sub)
+    s = add_fmu_command(sub)
+    if not any("--force" in a.option_strings for a in s._actions):
+        s.add_argument("--force", action="store_true", help=FORCE_HELP)
     return p
 
 
+def _inputs(args) -> list[str]:
+    """The files a command reads: no output may be one of them (compared by inode)."""
+    return [p for p in (getattr(args, "scenario", None), getattr(args, "log", None)) if isinstance(p, str)]
+
+
+def _interrupted(exc: BaseException) -> str:
+    """One line on what an interrupted command left behind, from the notes its outputs added."""
+    notes = [n for n in getattr(exc, "__notes__", ()) if n and "\n" not in n]
+    return "rotorsim: interrupted; " + ("; ".join(notes) if notes else "no output was written")
+
+
 def main(argv=None) -> int:
+    import signal
+
     from .model import ModelError
+    from .safeio import output_policy
     from .scenario import ScenarioError
 
     parser = build_parser()
@@ -435,13 +481,21 @@ def main(argv=None) -> int:
         parser.print_help()
         return 2
     try:
-        args.func(args)
+        previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    except (AttributeError, ValueError):  # no SIGTERM, or not the main thread
+        previous = None
+    try:
+        with output_policy(force=getattr(args, "force", False), inputs=_inputs(args)):
+            args.func(args)
     except (ScenarioError, ModelError, CliError, ValueError, OSError) as exc:
         print(f"rotorsim: error: {exc}", file=sys.stderr)
         return 2
-    except (KeyboardInterrupt, Terminated):
-        print("rotorsim: interrupted; any log written so far was closed and stays readable", file=sys.stderr)
+    except (KeyboardInterrupt, Terminated) as exc:
+        print(_interrupted(exc), file=sys.stderr)
         return 130
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
     return 0
 
 

@@ -214,19 +214,21 @@ def build_drive_fmu(output: str | Path = "Drive.fmu") -> Path:
 
 def _build(builder, script: Path, output: Path, files) -> Path:
     # pythonfmu imports the script by module name from its folder; do not leave either behind.
+    from .safeio import atomic_output
+
     before = set(sys.modules)
     path = list(sys.path)
     try:
-        return Path(
+        with atomic_output(output) as out:  # complete or not at all; the previous FMU is kept until then
             builder.build_FMU(
                 script,
-                dest=output,
+                dest=out.temporary,
                 project_files=files,
                 needsExecutionTool=False,
                 canGetAndSetFMUstate=True,
                 canSerializeFMUstate=True,
             )
-        )
+        return output
     finally:
         sys.path[:] = path
         for name in set(sys.modules) - before:

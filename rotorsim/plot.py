@@ -17,10 +17,9 @@ def _plt():
 
 
 def _save(fig, path):
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    _plt().close(fig)
-    return path
+    from .safeio import save_figure  # atomic, and following the command's --force
+
+    return save_figure(fig, path)
 
 
 def campbell(data: dict, path, critical_rpm=None, title="Campbell diagram"):

@@ -23,6 +23,7 @@ import json
 import linecache
 import math
 import os
+import re
 import resource
 import signal
 import struct
@@ -38,12 +39,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from mcap.exceptions import EndOfFile
-from mcap.reader import make_reader
 from mcap.records import Message
 from mcap.stream_reader import StreamReader
 
 import rotorsim.simulate as simulate_module
-from rotorsim import mcaplog
+from rotorsim import mcaplog, safeio
 from rotorsim.assembly import assemble
 from rotorsim.model import Bearing
 from rotorsim.profiles import SpeedTable
@@ -52,6 +52,7 @@ from rotorsim.simulate import Force, Loads, SolverSettings, simulate
 
 from .conftest import RPM, SCENARIOS
 from .hardening import counts
+from .hardening.logcheck import mcap_view
 
 ROOT = Path(__file__).resolve().parents[1]
 _spec = importlib.util.spec_from_file_location("mcap_crash_writer", Path(__file__).with_name("mcap_crash_writer.py"))
@@ -319,14 +320,21 @@ def test_keyboard_interrupt_inside_simulate_keeps_the_log(tmp_path):
     assert run_back.summary is None and not run_back.complete
     assert any("KeyboardInterrupt" in p for p in run_back.problems), run_back.problems
     assert_prefix(run_back.result, reference, written)
-    with open(path, "rb") as f:  # closed properly: footer and summary section are there
-        assert make_reader(f).get_summary().statistics.message_count == written
+    view = mcap_view(path)  # closed properly: footer and a summary that counts what is there
+    assert view.closed and view.summary_messages == view.messages == written
 
 
 @pytest.fixture(scope="module")
 def long_run(tmp_path_factory):
     directory = tmp_path_factory.mktemp("long")
     return directory, write_scenario(directory, 60.0)
+
+
+#: The line ``rotorsim simulate --out`` prints when interrupted: how many samples the log keeps.
+INTERRUPTED = re.compile(
+    r"rotorsim: interrupted; the log (?P<log>.+) was closed without a summary \(the run did not finish\) and keeps "
+    r"(?P<samples>\d+) samples( \(t = \S+ \.\. \S+ s\))?; it is readable by any MCAP reader"
+)
 
 
 @pytest.mark.parametrize("sig, name", [(signal.SIGINT, "KeyboardInterrupt"), (signal.SIGTERM, "Terminated")])
@@ -339,11 +347,14 @@ def test_interrupted_cli_run_closes_its_log(long_run, sig, name):
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
-    assert err.splitlines() == ["rotorsim: interrupted; any log written so far was closed and stays readable"]
+    (line,) = err.splitlines()
+    said = INTERRUPTED.fullmatch(line)
+    assert said and said["log"] == str(log), line
     run = mcaplog.read_run(log)
     assert run.summary is None and not run.complete and any(name in p for p in run.problems), run.problems
-    with open(log, "rb") as f:  # footer and summary section written: the seeking reader works
-        assert make_reader(f).get_summary().statistics.message_count == run.result.samples
+    assert int(said["samples"]) == run.result.samples  # the message counts what the file keeps
+    view = mcap_view(log)  # footer and a summary that agrees with the records: any reader works
+    assert view.closed and view.summary_messages == view.messages == run.result.samples
     assert_prefix(run.result, reference_run(scenario, run.result.t[-1] + 0.01), run.result.samples)
     assert replay_json(log)["samples"] == run.result.samples
 
@@ -394,13 +405,20 @@ def test_full_disk_stops_the_run_with_one_line_and_keeps_what_was_written(short_
     (line,) = err.splitlines()
     assert line.startswith(f"rotorsim: error: [Errno {errno.EFBIG}] ") and "File too large" in line and str(log) in line, line
     assert log.stat().st_size <= limit
-    whole = messages_in_whole_chunks(log)
+    view = mcap_view(log)  # closed as far as the limit allowed, or cut after a whole record; no CRC fails
+    kept = int(re.search(r"The file keeps (\d+) samples", line).group(1))
+    assert kept == view.messages  # the message counts what the file keeps
+    if limit == 150:  # the run description did not fit: nothing to replay, said in one line
+        assert kept == 0
+        with pytest.raises(mcaplog.RunFormatError, match="holds no rotorsim record"):
+            mcaplog.read_run(log)
+        return
     run = mcaplog.read_run(log)
-    assert run.result.samples == whole
-    assert_prefix(run.result, reference, whole)
-    assert replay_json(log)["samples"] == whole
+    assert run.result.samples == kept
+    assert_prefix(run.result, reference, kept)
+    assert replay_json(log)["samples"] == kept
     if limit == 300_000:
-        assert whole > 500
+        assert kept > 500
 
 
 ENOSPC_WRAPPER = ROOT / "tests" / "hardening" / "full_disk_cli.py"
@@ -420,23 +438,23 @@ def test_no_space_left_on_device_stops_the_run_cleanly(short_run):
     assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr
     (line,) = proc.stderr.splitlines()
     assert "No space left on device" in line and "read_run" in line, line
-    whole = messages_in_whole_chunks(log)
-    assert whole > 200
+    view = mcap_view(log)
+    kept = int(re.search(r"The file keeps (\d+) samples", line).group(1))
+    assert kept == view.messages > 200
     run = mcaplog.read_run(log)
-    assert_prefix(run.result, reference, whole)
+    assert_prefix(run.result, reference, kept)
 
 
 # -- injected at any line of the writer -------------------------------------------------------------
 
-_WATCHED = (os.path.dirname(mcap.__file__), os.path.abspath(mcaplog.__file__))
+_WATCHED = (os.path.dirname(mcap.__file__), os.path.dirname(os.path.abspath(mcaplog.__file__)), os.path.abspath(safeio.__file__))
 _SOURCE = crash_writer.indexed_run(0, 600)
-#: The samples of the chunk in progress at flush_every_s = 0.1 s and 1 kHz (101), plus margin.
-_OPEN_CHUNK = 110
 
 
 class _Interrupt:
-    """A trace function that raises KeyboardInterrupt at the k-th line run in mcap or mcaplog,
-    or at the first line for which ``when(frame)`` is true."""
+    """A trace function that raises KeyboardInterrupt at the k-th line run in mcap, rotorsim.mcaplog
+    or rotorsim.safeio, or at the first line for which ``when(frame)`` is true: an asynchronous
+    interrupt (Ctrl-C, SIGTERM turned into an exception) landing on that line."""
 
     def __init__(self, k: int = 0, when=None):
         self.k, self.when, self.lines, self.fired, self.where = k, when, 0, False, None
@@ -457,10 +475,12 @@ class _Interrupt:
         return self.each_line
 
 
-def _record_with_interrupt(path: str, trap: _Interrupt, arm_at_block: int = 0) -> int:
+def _record_with_interrupt(path: str, trap: _Interrupt, arm_at_block: int = 0) -> tuple[int, int]:
     """Write _SOURCE in blocks of 50 (a chunk every 101 samples) under ``trap``, armed from
-    block ``arm_at_block`` on; returns the samples of the write_block calls that returned."""
+    block ``arm_at_block`` on. Returns the samples of the write_block calls that returned, and
+    the samples the recorder had accepted (part of an interrupted block may be)."""
     returned = 0
+    recorder = None
     try:
         with mcaplog.RunRecorder(
             path, nodes=_SOURCE.nodes, bearing_nodes=_SOURCE.bearing_nodes, metadata={"purpose": "interrupt"},
@@ -477,7 +497,7 @@ def _record_with_interrupt(path: str, trap: _Interrupt, arm_at_block: int = 0) -
                 sys.settrace(None)
     except KeyboardInterrupt:
         assert trap.fired
-    return returned
+    return returned, recorder.samples if recorder is not None else 0
 
 
 def _lines_in_a_run() -> int:
@@ -489,24 +509,36 @@ def _lines_in_a_run() -> int:
     return _lines_in_a_run.count
 
 
+def check_interrupted_log(path, returned: int, accepted: int, trap: _Interrupt) -> None:
+    """The file of an interrupted recorder: valid for mcap's readers (CRCs on, a summary that
+    counts what is there, or none) and holding every accepted sample, bit for bit."""
+    if not os.path.getsize(path):  # interrupted before the first byte: nothing to read
+        assert accepted == 0
+        return
+    view = mcap_view(path)
+    assert view.closed, "an interrupt that Python sees must leave a closed file"
+    try:
+        run = mcaplog.read_run(path)
+    except mcaplog.RunFormatError:  # interrupted before the run description was written
+        assert accepted == 0 and view.messages == 0
+        return
+    n = run.result.samples
+    assert n == view.messages  # rotorsim reads what mcap reads: nothing more, nothing less
+    assert returned <= accepted == n <= _SOURCE.samples, (trap.k, trap.where, returned, accepted, n, run.problems)
+    np.testing.assert_array_equal(run.result.t, _SOURCE.t[:n])
+    np.testing.assert_array_equal(run.result.rotating.beta, _SOURCE.rotating.beta[:n])
+    if view.summary_messages is not None:
+        assert view.summary_messages == n
+    if not trap.fired:
+        assert run.complete and n == _SOURCE.samples
+
+
 def check_interrupt_at(fraction: float) -> None:
     trap = _Interrupt(k=1 + int(fraction * (_lines_in_a_run() - 1)))
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, "run.mcap")
-        try:
-            returned = _record_with_interrupt(path, trap)
-        except ValueError as err:  # known bug, pinned below: Ctrl-C where mcap's writer is half updated
-            assert trap.fired and "closed file" in str(err), err
-            returned = 0 if trap.where != "finish" else _SOURCE.samples
-        run = mcaplog.read_run(path)  # never raises
-    n = run.result.samples
-    # What the file holds is exactly what was handed over, from the start; at most the chunk in
-    # progress is lost (its samples are all kept unless Ctrl-C cut a record in two, pinned below).
-    assert returned - _OPEN_CHUNK <= n <= _SOURCE.samples, (trap.k, returned, n, run.problems)
-    np.testing.assert_array_equal(run.result.t, _SOURCE.t[:n])
-    np.testing.assert_array_equal(run.result.rotating.beta, _SOURCE.rotating.beta[:n])
-    if not trap.fired:
-        assert run.complete and n == _SOURCE.samples
+        returned, accepted = _record_with_interrupt(path, trap)
+        check_interrupted_log(path, returned, accepted, trap)
 
 
 @settings(
@@ -533,38 +565,40 @@ def _in(function: str, path_part: str, source: str = ""):
     return when
 
 
-@pytest.mark.xfail(
-    reason="mcaplog.RunRecorder: Ctrl-C inside mcap's add_message leaves half a record in the chunk in "
-    "progress; the abort writes that chunk and read_run drops it whole, losing samples that "
-    "write_block had accepted (the class promises every sample written so far is kept)",
-    strict=True,
-)
 def test_ctrl_c_in_the_middle_of_a_record_keeps_the_samples_accepted(tmp_path):
-    trap = _Interrupt(when=_in("write8", os.path.join("mcap", "data_stream.py")))
-    returned = _record_with_interrupt(str(tmp_path / "cut.mcap"), trap, arm_at_block=11)
-    assert trap.fired and returned == 550
-    run = mcaplog.read_run(tmp_path / "cut.mcap")
-    np.testing.assert_array_equal(run.result.t[:550], _SOURCE.t[:550])
-    assert run.result.samples >= 550, run.problems
+    """Ctrl-C while a block's records go into the chunk in progress: the earlier blocks are all kept
+    (it was a strict xfail with mcap's Writer, whose add_message could leave half a record)."""
+    trap = _Interrupt(when=_in("write_block", os.path.join("mcaplog", "writer.py"), "buffer +="))
+    returned, accepted = _record_with_interrupt(str(tmp_path / "cut.mcap"), trap, arm_at_block=11)
+    assert trap.fired and returned == accepted == 550
+    check_interrupted_log(tmp_path / "cut.mcap", returned, accepted, trap)
 
 
-@pytest.mark.xfail(
-    reason="mcaplog.RunRecorder.__exit__ catches only OSError from its abort: Ctrl-C where mcap's writer "
-    "is half updated (after the file is closed in finish(), or between closing and replacing the chunk "
-    "buffer in RecordBuilder.end) makes the abort raise ValueError (I/O on a closed file), which "
-    "replaces the KeyboardInterrupt (the CLI then reports an error, exit 2, instead of 'interrupted')",
-    raises=ValueError,
-    strict=True,
-)
+#: Lines where an interrupt once did harm, or could: the end of finish(), a record written but not
+#: yet accounted for, a write cut in two, mcap's record builder swapping its buffer, the closing itself.
+_DELICATE = [
+    ("finish", os.path.join("mcaplog", "writer.py"), '_state = "finished"'),
+    ("_commit", os.path.join("mcaplog", "writer.py"), "sink.flush()"),
+    ("write", os.path.join("mcaplog", "writer.py"), "view = view[n:]"),
+    ("end", os.path.join("mcap", "data_stream.py"), "BytesIO()"),
+    ("_close", os.path.join("mcaplog", "writer.py"), "closed=True"),
+    ("_write_chunk", os.path.join("mcaplog", "writer.py"), "self._chunk_indexes.append("),
+]
+
+
 @pytest.mark.parametrize(
     "function, path_part, line",
-    [("finish", "mcaplog.py", '_state = "finished"'), ("end", os.path.join("mcap", "data_stream.py"), "BytesIO()")],
-    ids=["end of finish", "chunk buffer swap"],
+    _DELICATE,
+    ids=["end of finish", "written not counted", "write cut", "buffer swap", "closing", "index"],
 )
-def test_ctrl_c_anywhere_in_the_writer_is_still_a_keyboard_interrupt(tmp_path, function, path_part, line):
+@pytest.mark.parametrize("arm_at_block", [0, 11])
+def test_ctrl_c_anywhere_in_the_writer_is_still_a_keyboard_interrupt(tmp_path, function, path_part, line, arm_at_block):
+    """Ctrl-C at these lines: still a KeyboardInterrupt (once a ValueError, I/O on a closed file,
+    a strict xfail), and the file is valid for mcap's readers with every accepted sample."""
     trap = _Interrupt(when=_in(function, path_part, line))
-    _record_with_interrupt(str(tmp_path / "end.mcap"), trap, arm_at_block=11)
-    assert trap.fired
+    returned, accepted = _record_with_interrupt(str(tmp_path / "end.mcap"), trap, arm_at_block=arm_at_block)
+    assert trap.fired, "the line was never reached"
+    check_interrupted_log(tmp_path / "end.mcap", returned, accepted, trap)
 
 
 # -- damaged logs ---------------------------------------------------------------------------------

@@ -71,6 +71,13 @@ def complete_file(source, tmp_path_factory):
     return path, path.read_bytes(), chunks
 
 
+def run_record_end(path) -> int:
+    """Where the ``rotorsim.run`` record ends: a file cut before holds no rotorsim record."""
+    with open(path, "rb") as f:
+        (index,) = [m for m in make_reader(f).get_summary().metadata_indexes if m.name == mcaplog.RUN_METADATA]
+    return index.offset + index.length
+
+
 def samples_through(source, log_time_ns):
     return int(np.searchsorted(np.rint(source.t * 1e9), log_time_ns, side="right"))
 
@@ -126,8 +133,16 @@ def test_truncated_at_any_byte(source, complete_file, tmp_path):
         cuts |= {end - 1, end, end + 5}
     cuts |= set(rng.integers(first, len(data), 12).tolist())
     cut_file = tmp_path / "cut.mcap"
+    described = run_record_end(path)
+    assert described < first
+    cuts |= {described - 1, described}
     for cut in sorted(cuts):
         cut_file.write_bytes(data[:cut])
+        if cut < described:  # empty, magic only, header only, part of the run record: refused in one line
+            with pytest.raises(mcaplog.RunFormatError, match="empty|no record|holds no rotorsim record") as refused:
+                mcaplog.read_run(cut_file)
+            assert "\n" not in str(refused.value)
+            continue
         replayed = mcaplog.read_run(cut_file)
         whole = [c for c in chunks if c.chunk_start_offset + c.chunk_length <= cut]
         n = samples_through(source, whole[-1].message_end_time) if whole else 0

@@ -17,6 +17,7 @@ from mcap.reader import make_reader
 from mcap.writer import Writer
 
 from rotorsim import mcaplog
+from rotorsim.mcaplog.schema import Layout
 from rotorsim.results import BEARING_VARIABLES, NODE_VARIABLES, VARIABLES
 
 _spec = importlib.util.spec_from_file_location("mcap_crash_writer", Path(__file__).with_name("mcap_crash_writer.py"))
@@ -142,7 +143,7 @@ def test_chunks_are_flushed_every_half_second_of_simulated_time(source, tmp_path
 
 def test_refuses_a_message_of_another_layout(source, tmp_path):
     """A message that passes the CRC but not the layout check is an error, not data."""
-    layout = mcaplog._Layout(NODES, BEARING_NODES)
+    layout = Layout(NODES, BEARING_NODES)
     good = layout.encode(layout.values(*helpers.block_args(source, 0, 3)))
     bad = bytearray(good[layout.size : 2 * layout.size])
     bad[0] = 0x0A  # the tag of field t turned into a length-delimited field 1
@@ -161,7 +162,7 @@ def test_refuses_a_message_of_another_layout(source, tmp_path):
 
 
 def test_refuses_a_message_of_another_length(source, tmp_path):
-    layout = mcaplog._Layout(NODES, BEARING_NODES)
+    layout = Layout(NODES, BEARING_NODES)
     good = layout.encode(layout.values(*helpers.block_args(source, 0, 1)))
     path = tmp_path / "short.mcap"
     with open(path, "wb") as f:

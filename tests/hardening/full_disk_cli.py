@@ -1,8 +1,9 @@
 """``python tests/hardening/full_disk_cli.py N_BYTES rotorsim-args...``: the rotorsim command line
-with a disk that is full after N_BYTES of the MCAP log (ENOSPC), no LD_PRELOAD needed.
+with a disk that holds only N_BYTES of the MCAP log (ENOSPC), no LD_PRELOAD needed.
 
-The log's file object is replaced by one that writes the first N_BYTES to the real file and
-then raises ``OSError(ENOSPC)``, as a full disk does; everything else is the real CLI.
+Writes to the log's file descriptor fail with ``OSError(ENOSPC)`` once the file would grow
+beyond N_BYTES (the bytes that fit are written, as a real full disk does); cutting the file
+back frees the room again, as on a real disk. Everything else is the real CLI.
 """
 
 from __future__ import annotations
@@ -13,41 +14,22 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
-from rotorsim import cli, mcaplog  # noqa: E402
-
-
-class FullDisk:
-    """A binary file that takes ``budget`` bytes and then fails like a full disk."""
-
-    def __init__(self, path, budget: int):
-        self.file = open(path, "wb")  # noqa: SIM115
-        self.name = str(path)
-        self.budget, self.written = budget, 0
-
-    def write(self, data) -> int:
-        room = self.budget - self.written
-        if room < len(data):
-            self.file.write(bytes(data[: max(room, 0)]))
-            self.file.flush()
-            self.written = self.budget
-            raise OSError(errno.ENOSPC, "No space left on device")
-        self.file.write(data)
-        self.written += len(data)
-        return len(data)
-
-    def tell(self) -> int:
-        return self.written
-
-    def flush(self) -> None:
-        self.file.flush()
-
-    def close(self) -> None:
-        self.file.close()
+from rotorsim import cli  # noqa: E402
+from rotorsim.mcaplog import writer  # noqa: E402
 
 
 def main() -> int:
     budget = int(sys.argv[1])
-    mcaplog.open = lambda path, mode="r", *a, **k: FullDisk(path, budget) if "w" in mode else open(path, mode, *a, **k)
+    real_write = writer._FileSink.write
+
+    def write(self, data) -> None:
+        room = budget - self.position()
+        if room < len(data):
+            real_write(self, bytes(data[: max(room, 0)]))
+            raise OSError(errno.ENOSPC, "No space left on device")
+        real_write(self, data)
+
+    writer._FileSink.write = write
     return cli.main(sys.argv[2:])
 
 
