@@ -10,9 +10,12 @@ Measured, each the median of ``--runs`` runs:
 * ``encode``: the vectorised fixed-layout protobuf encoding alone;
 * ``protobuf_objects``: building and serializing protobuf message objects one by one
   (the alternative rejected in the module docstring), on 1,000 samples;
-* ``writer_only``: ``mcap.Writer.add_message`` with zstd on pre-encoded messages;
+* ``writer_only``: ``mcap.Writer.add_message`` with zstd on pre-encoded messages (how the
+  recorder wrote until it built whole records itself, for interrupt safety);
 * ``recorder``: the whole ``RunRecorder`` (open, metadata, attachment, write, flush, finish);
-* ``read_run``: reading the file back with rotorsim's scanner and decoder;
+* ``read_run``: reading the intact file back (mcap's stream reader, CRCs on, then the decoder);
+* ``read_run_unfinished``: the same file without its last 3000 bytes (no footer), which
+  ``read_run`` reads with rotorsim's record scanner;
 * ``independent_reader``: ``mcap.reader.make_reader`` with ``mcap_protobuf``'s decoder.
 
 Run ``python benchmarks/mcap_encode.py``; results are printed and written to
@@ -36,6 +39,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from rotorsim import mcaplog  # noqa: E402
+from rotorsim.mcaplog.schema import CHUNK_SIZE, Layout  # noqa: E402
 from rotorsim.results import NODE_VARIABLES, NodeMotion  # noqa: E402
 
 SAMPLES = 10_000
@@ -103,7 +107,7 @@ def main() -> None:
 
     arrays = synthetic_run()
     parts = list(blocks(arrays))
-    layout = mcaplog._Layout(NODES, BEARING_NODES)
+    layout = Layout(NODES, BEARING_NODES)
     tmp = Path(tempfile.mkdtemp())
     path = tmp / "bench.mcap"
     out: dict = {
@@ -153,7 +157,7 @@ def main() -> None:
 
     def writer_only():
         with open(path, "wb") as f:
-            w = Writer(f, chunk_size=mcaplog.CHUNK_SIZE, compression=CompressionType.ZSTD)
+            w = Writer(f, chunk_size=CHUNK_SIZE, compression=CompressionType.ZSTD)
             w.start()
             channel = w.register_channel("/x", "protobuf", w.register_schema("x", "protobuf", b""))
             view = memoryview(encoded)
@@ -188,6 +192,11 @@ def main() -> None:
     out["read_run_s"] = median_time(lambda: mcaplog.read_run(path), args.runs)
     replayed = mcaplog.read_run(path)
     assert replayed.complete and np.array_equal(replayed.result.stationary.y, stationary.y)
+    unfinished = tmp / "unfinished.mcap"
+    unfinished.write_bytes(path.read_bytes()[:-3000])
+    out["read_run_unfinished_s"] = median_time(lambda: mcaplog.read_run(unfinished), args.runs)
+    assert not mcaplog.read_run(unfinished).complete
+    unfinished.unlink()
 
     from mcap.reader import make_reader
     from mcap_protobuf.decoder import DecoderFactory

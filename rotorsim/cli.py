@@ -281,7 +281,7 @@ def cmd_replay(args) -> None:
     orbit = None
     if args.plot:
         orbit = (args.plot[:-4] if args.plot.endswith(".png") else args.plot) + "-orbit.png"
-    _distinct_outputs(log=args.log, csv=args.csv, plot=args.plot, orbit=orbit)
+    _distinct_outputs(csv=args.csv, plot=args.plot, orbit=orbit)
     _check_outputs(args.csv, args.plot, orbit)
     run = read_run(args.log)
     info = summarize(run)
@@ -463,9 +463,15 @@ def _inputs(args) -> list[str]:
 
 
 def _interrupted(exc: BaseException) -> str:
-    """One line on what an interrupted command left behind, from the notes its outputs added."""
-    notes = [n for n in getattr(exc, "__notes__", ()) if n and "\n" not in n]
-    return "rotorsim: interrupted; " + ("; ".join(notes) if notes else "no output was written")
+    """One line on what an interrupted command leaves: the outputs it completed, and the notes
+    that the outputs in progress added to the exception (the log closed, an export discarded)."""
+    from .safeio import outcomes
+
+    said = []
+    for text in [*outcomes(), *getattr(exc, "__notes__", ())]:
+        if text and "\n" not in text and text not in said:
+            said.append(text)
+    return "rotorsim: interrupted; " + ("; ".join(said) if said else "no output was written")
 
 
 def main(argv=None) -> int:
@@ -486,12 +492,16 @@ def main(argv=None) -> int:
         previous = None
     try:
         with output_policy(force=getattr(args, "force", False), inputs=_inputs(args)):
-            args.func(args)
+            try:
+                args.func(args)
+            except (KeyboardInterrupt, Terminated) as exc:
+                print(_interrupted(exc), file=sys.stderr)  # inside the policy: it knows what was written
+                return 130
     except (ScenarioError, ModelError, CliError, ValueError, OSError) as exc:
         print(f"rotorsim: error: {exc}", file=sys.stderr)
         return 2
-    except (KeyboardInterrupt, Terminated) as exc:
-        print(_interrupted(exc), file=sys.stderr)
+    except (KeyboardInterrupt, Terminated):  # a second interrupt while the first was reported
+        print("rotorsim: interrupted", file=sys.stderr)
         return 130
     finally:
         if previous is not None:

@@ -35,7 +35,7 @@ import signal
 import stat
 import threading
 from collections.abc import Iterable, Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 try:
     import fcntl
@@ -53,6 +53,8 @@ __all__ = [
     "save_figure",
     "open_exclusive",
     "check_output",
+    "record_outcome",
+    "outcomes",
     "deferred_signals",
     "partial_name",
 ]
@@ -87,6 +89,7 @@ class SameAsInput(OutputError):
 class _Policy:
     force: bool = True
     inputs: tuple[str, ...] = ()
+    outcomes: list[str] = field(default_factory=list)  # what the command has written, in words
 
 
 _LIBRARY = _Policy()  # outside a command: overwrite (atomically), no inputs known
@@ -109,6 +112,19 @@ def output_policy(*, force: bool, inputs: Iterable[str | os.PathLike] = ()) -> I
         yield
     finally:
         _POLICY.reset(token)
+
+
+def record_outcome(text: str) -> None:
+    """Note an output that is complete (``"run.csv was written"``), for :func:`outcomes`."""
+    policy = _POLICY.get()
+    if policy is not None:
+        policy.outcomes.append(text)
+
+
+def outcomes() -> list[str]:
+    """What the current command has written so far (within :func:`output_policy`), in words."""
+    policy = _POLICY.get()
+    return list(policy.outcomes) if policy is not None else []
 
 
 def _resolve(force: bool | None, inputs: Iterable | None) -> tuple[bool, tuple[str, ...]]:
@@ -379,6 +395,7 @@ class AtomicOutput:
             else:
                 os.unlink(self.temporary)
         self.written = True
+        record_outcome(self.outcome)
         _sync_folder(os.path.dirname(self.path))
         self._fd = None
         os.close(fd)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import sys
 import tomllib
 import warnings
 from dataclasses import dataclass, field
@@ -96,6 +97,9 @@ SCHEMA: dict[str, dict[str, tuple]] = {
 #: O((8 n)^3); beyond this a scenario would exhaust memory or run for hours, not fail clearly.
 MAX_FINITE_ELEMENTS = 1000
 
+#: Deepest nesting of tables and arrays accepted (the format itself needs 4: simulation.table[i][j]).
+MAX_NESTING = 16
+
 _TOP = ("title", "description", "model", "materials", "elements", "disks", "bearings", "loads", "simulation", "fmu")
 
 
@@ -167,6 +171,13 @@ class _Reader:
             raise bad(f"must be finite, got an integer of {len(str(abs(raw)))} digits") from None
         if not math.isfinite(x):
             raise bad(f"must be finite, got {raw!r}")
+        if x != 0.0 and abs(x) < sys.float_info.min:
+            # Subnormal: a few significant bits at most; products with it underflow to 0 and
+            # the model comes out singular far from this key.
+            least = (
+                f"at least {sys.float_info.min:.3g}" if limit == ">0" else f"0 or at least {sys.float_info.min:.3g} in magnitude"
+            )
+            raise bad(f"must be {least} (a subnormal number has lost its precision), got {raw!r}")
         if limit == ">0" and not x > 0:
             raise bad(f"must be > 0, got {raw!r}")
         if limit == ">=0" and not x >= 0:
@@ -212,6 +223,13 @@ def loads(text: str, file: str = "<scenario>") -> Scenario:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(file, "", f"is not valid TOML: {exc}") from None
+    except RecursionError:  # the parser recurses once per level of arrays or inline tables
+        raise ScenarioError(
+            file,
+            "",
+            f"is nested too deeply for the TOML parser (hundreds of arrays or tables inside one another); at most {MAX_NESTING} levels",
+        ) from None
+    _check_nesting(rd, data)
     unknown = [k for k in data if k not in _TOP]
     if unknown:
         raise rd.error(unknown[0], f"unknown top-level key; allowed: {', '.join(_TOP)}")
@@ -366,6 +384,24 @@ def loads(text: str, file: str = "<scenario>") -> Scenario:
         simulation=data.get("simulation", {}),
         fmu=data.get("fmu", {}),
     )
+
+
+def _check_nesting(rd: _Reader, data: dict) -> None:
+    """Refuse tables and arrays nested beyond MAX_NESTING (walked without recursion)."""
+    stack: list[tuple[Any, str, int]] = [(data, "", 0)]
+    while stack:
+        value, key, depth = stack.pop()
+        if isinstance(value, dict):
+            children = [(f"{key}.{k}" if key else str(k), v) for k, v in value.items()]
+        elif isinstance(value, list):
+            children = [(f"{key}[{i}]", v) for i, v in enumerate(value, start=1)]
+        else:
+            continue
+        if depth >= MAX_NESTING:
+            raise rd.error(
+                key, f"tables and arrays are nested more than {MAX_NESTING} levels deep here; scenarios need at most 4"
+            )
+        stack.extend((v, k, depth + 1) for k, v in children)
 
 
 def _check_node(rd: _Reader, key: str, node: int, n_nodes: int) -> None:
@@ -558,6 +594,12 @@ def run_settings(scenario: Scenario) -> RunSettings:
             f"duration x sample_rate gives {f['duration'] * f['sample_rate']:.3g} samples; at most {MAX_SAMPLES:.0e} "
             "(they are held in memory)",
         )
+    if f["duration"] * f["sample_rate"] < 1.0:
+        raise rd.error(
+            "simulation.duration",
+            f"is shorter than one sample period (1/sample_rate = {1.0 / f['sample_rate']:.6g} s), got {f['duration']!r} s: "
+            "the run would have a single sample",
+        )
     if f["duration"] / f["segment"] > MAX_SEGMENTS:
         which = "segment" if "segment" in sim else "duration"
         raise rd.error(
@@ -575,7 +617,14 @@ def run_settings(scenario: Scenario) -> RunSettings:
     elif profile == "ramp":
         start, stop = need("start_rpm"), need("stop_rpm")
         acc = f["acceleration_rpm_per_s"] or abs(stop - start) / f["duration"]
-        kin = SpeedTable.ramp(start * rpm, stop * rpm, max(acc, 1e-300) * rpm)
+        try:
+            kin = SpeedTable.ramp(start * rpm, stop * rpm, max(acc, 1e-300) * rpm)
+        except ValueError:  # a ramp so steep that its time underflows to 0
+            key = "acceleration_rpm_per_s" if f["acceleration_rpm_per_s"] is not None else "stop_rpm"
+            raise rd.error(
+                f"simulation.{key}",
+                f"a ramp from {start!r} to {stop!r} rpm at {acc!r} rpm/s takes no representable time; use a constant profile",
+            ) from None
     elif profile == "table":
         if raw_table is None:
             raise rd.error("simulation.table", "missing; required by profile = 'table' as [[t_s, rpm], ...]")

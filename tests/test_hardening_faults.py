@@ -61,8 +61,8 @@ _spec.loader.exec_module(crash_writer)
 
 #: Faults injected by the deterministic tests below, and MCAP files read back after a fault
 #: (docs/reliability.md; the hypothesis tests add their example counts).
-DETERMINISTIC_FAULTS = 18
-RECOVERED_FILES = 8
+DETERMINISTIC_FAULTS = 28
+RECOVERED_FILES = 21
 
 # A constant-speed run of the general rotor with unbalance and gravity, reduced model: about
 # 4 s of simulated time per second on the test machine, 5 kB per simulated ms in the log.

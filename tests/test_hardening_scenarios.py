@@ -294,6 +294,24 @@ CATALOGUE = [
     (R, sim(duration=1e308), "simulation.sample_rate", "samples; at most 1e+07"),
     (R, sim(segment=1e-9), "simulation.segment", "segments; at most 1e+06"),
     (R, sim(table=[[0.0, 1.0], [1.0, "x"]], profile="table"), "simulation.table[2][2]", "must be a number"),
+    # Subnormal numbers: E = 5e-324 made K singular ("Singular matrix" from simulate, no file or key).
+    (
+        G,
+        lambda d: d["materials"]["steel"].update(young_modulus=5e-324),
+        "materials.steel.young_modulus",
+        "must be at least 2.23e-308",
+    ),
+    (G, element(1, principal_angle=-1e-310), "elements[1].principal_angle", "must be 0 or at least 2.23e-308 in magnitude"),
+    (R, sim(duration=5e-324), "simulation.duration", "a subnormal number has lost its precision"),
+    # A run shorter than one sample period ("speed table times must increase strictly", no file or key).
+    (R, sim(duration=1e-9), "simulation.duration", "is shorter than one sample period (1/sample_rate = 0.0005 s)"),
+    (R, sim(stop_rpm=1e-20, acceleration_rpm_per_s=1e308), "simulation.acceleration_rpm_per_s", "takes no representable time"),
+    (
+        G,
+        lambda d: d["disks"][0].update(eccentricity=[[[[[[[[[[[[[[[[[[1.0]]]]]]]]]]]]]]]]], 0.0]),
+        "disks[1].eccentricity" + "[1]" * 13,
+        "nested more than 16 levels deep",
+    ),  # fmt: skip
 ]
 
 
@@ -312,6 +330,16 @@ def test_error_catalogue(base, change, key, fragment):
     assert exists or (parent_exists and "missing" in err.problem), key
 
 
+@pytest.mark.parametrize("depth", [100, 500, 5000])
+def test_deeply_nested_toml_is_one_line(depth):
+    """A 1 KB file of arrays ~500 deep gave a RecursionError traceback from the TOML parser."""
+    text = next(p for p in BASE_FILES if p.name == G).read_text() + "\nx = " + "[" * depth + "]" * depth + "\n"
+    with pytest.raises(ScenarioError) as info:
+        loads(text, FILE)
+    message = str(info.value)
+    assert message.startswith(f"{FILE}: ") and "\n" not in message and "nested" in message and "16 levels" in message
+
+
 def test_unbalance_scale_applies_to_the_shaft_eccentricity_too():
     """docs/scenario-format.md: [loads].unbalance_scale multiplies all eccentricities (it skipped the shaft's)."""
     ecc = [1e-5, 0.0, 2e-5, 0.0]
@@ -322,8 +350,8 @@ def test_unbalance_scale_applies_to_the_shaft_eccentricity_too():
 
 
 def test_reliability_doc_is_in_sync():
-    """docs/reliability.md carries the tables of tests/hardening/counts.py and the catalogue size."""
-    from . import test_hardening_faults, test_hardening_numerics
+    """docs/reliability.md and the README carry the tables of tests/hardening/counts.py and the catalogue size."""
+    from . import test_hardening_faults, test_hardening_interrupts, test_hardening_numerics
 
     doc = (ROOT / "docs" / "reliability.md").read_text()
     for table in (counts.BAD_INPUTS, counts.ROTORS, counts.FAULTS):
@@ -343,6 +371,20 @@ def test_reliability_doc_is_in_sync():
         f"{faults + total(counts.FAULTS, 1)} faults injected ({total(counts.FAULTS, 2)})",
         f"{files + total(counts.FAULTS, 1)} files read back after a fault ({total(counts.FAULTS, 2)})",
     )
+    interrupts = counts.examples("test_random_interrupts"), counts.examples("test_random_interrupts_slow", slow=True)
+    expected += (
+        f"{interrupts[0]} random interrupts of real processes ({interrupts[1]} with `-m slow`)",
+        f"{test_hardening_interrupts.DETERMINISTIC_CASES} deterministic output cases",
+    )
     prose = " ".join(doc.split())
     for sentence in expected:
         assert sentence in prose, sentence
+    readme = " ".join((ROOT / "README.md").read_text().split("## Reliability", 1)[1].split("\n## ", 1)[0].split())
+    slow_total = sum(total(t, 2) for t in (counts.BAD_INPUTS, counts.ROTORS, counts.FAULTS))
+    for sentence in (
+        f"{total(counts.BAD_INPUTS, 1)} bad inputs, {total(counts.ROTORS, 1)} random rotors and "
+        f"{faults + total(counts.FAULTS, 1)} injected faults, {interrupts[0]} of them SIGINT, SIGTERM or SIGKILL",
+        f"({interrupts[1]} with `-m slow`), and reads back {files + total(counts.FAULTS, 1)} files after faults",
+        f"`-m slow` adds about {round(slow_total, -3):,} more",
+    ):
+        assert sentence in readme, sentence

@@ -110,10 +110,11 @@ def read_run(path: str | os.PathLike) -> ReplayedRun:
         fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0))
     except OSError as exc:
         raise RunFormatError(f"{path}: cannot be read: {exc.strerror or exc}") from None
+    st = os.fstat(fd)
+    if not stat.S_ISREG(st.st_mode):
+        os.close(fd)
+        raise RunFormatError(f"{path}: is {_kind(st.st_mode)}, not an MCAP file; replay reads regular files only")
     with open(fd, "rb", closefd=True) as f:
-        st = os.fstat(f.fileno())
-        if not stat.S_ISREG(st.st_mode):
-            raise RunFormatError(f"{path}: is {_kind(st.st_mode)}, not an MCAP file; replay reads regular files only")
         size = st.st_size
         head = f.read(8)
         if size == 0:

@@ -490,6 +490,7 @@ class RunRecorder:
         except OSError as exc:
             self._fail(exc, "finishing")
         self._state = "finished"
+        safeio.record_outcome(self.kept())
 
     def close(self) -> None:
         """Close without a summary (the run did not finish); a no-op after :meth:`finish`."""

@@ -10,13 +10,13 @@ from __future__ import annotations
 
 #: Bad inputs: scenario files and [simulation] tables that are damaged on purpose.
 BAD_INPUTS: dict[str, tuple[str, int, int]] = {
-    "test_mutated_scenarios_load_or_fail_clearly": ("mutated scenario documents (loads + assemble)", 500, 0),
+    "test_mutated_scenarios_load_or_fail_clearly": ("mutated scenario documents (loads + assemble)", 250, 0),
     "test_mutated_scenarios_slow": ("mutated scenario documents (loads + assemble)", 0, 4000),
-    "test_mutated_simulation_tables": ("mutated [simulation] tables (run_settings)", 200, 0),
+    "test_mutated_simulation_tables": ("mutated [simulation] tables (run_settings)", 60, 0),
     "test_mutated_simulation_tables_slow": ("mutated [simulation] tables (run_settings)", 0, 1500),
-    "test_damaged_toml_text": ("cut, spliced and garbled TOML text", 300, 0),
+    "test_damaged_toml_text": ("cut, spliced and garbled TOML text", 150, 0),
     "test_damaged_toml_text_slow": ("cut, spliced and garbled TOML text", 0, 2000),
-    "test_cli_on_mutated_scenarios": ("mutated scenarios through `rotorsim critical`", 6, 0),
+    "test_cli_on_mutated_scenarios": ("mutated scenarios through `rotorsim critical`", 3, 0),
     "test_cli_on_mutated_scenarios_slow": ("mutated scenarios through `rotorsim critical`", 0, 40),
 }
 
@@ -36,6 +36,8 @@ FAULTS: dict[str, tuple[str, int, int]] = {
     "test_interrupt_at_any_line_of_the_writer_slow": ("KeyboardInterrupt at a random line of RunRecorder/mcap", 0, 2000),
     "test_damaged_log_is_read_or_refused_cleanly": ("cut and byte-flipped CLI logs through read_run", 200, 0),
     "test_damaged_log_is_read_or_refused_cleanly_slow": ("cut and byte-flipped CLI logs through read_run", 0, 3000),
+    "test_random_interrupts": ("SIGINT, SIGTERM or SIGKILL at a random moment of simulate --out, replay --csv, fmu", 32, 0),
+    "test_random_interrupts_slow": ("SIGINT, SIGTERM or SIGKILL at a random moment of simulate --out, replay --csv, fmu", 0, 240),
 }
 
 
