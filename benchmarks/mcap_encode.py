@@ -120,6 +120,7 @@ def main() -> None:
         "python": platform.python_version(),
         "machine": platform.machine(),
         "cpus": os.cpu_count(),
+        "load_average_before": round(os.getloadavg()[0], 2),  # the machine is shared: compare ratios within one run
     }
 
     def encode():
@@ -209,6 +210,9 @@ def main() -> None:
     out["independent_reader_s"] = median_time(independent, max(1, args.runs // 2))
     path.unlink()
     tmp.rmdir()
+    out["load_average_after"] = round(os.getloadavg()[0], 2)
+    out["recorder_over_writer_only"] = out["recorder_us_per_sample"] / out["writer_only_us_per_sample"]
+    out["read_run_over_unfinished"] = out["read_run_s"] / out["read_run_unfinished_s"]
 
     for key, value in out.items():
         print(f"{key:34s} {value:.4g}" if isinstance(value, float) else f"{key:34s} {value}")

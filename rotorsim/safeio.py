@@ -254,24 +254,32 @@ def deferred_signals(signums: tuple[int, ...] | None = None) -> Iterator[None]:
         signums = tuple(s for s in (signal.SIGINT, getattr(signal, "SIGTERM", None)) if s is not None)
     caught: list[int] = []
     previous: dict[int, object] = {}
+    holding = [True]
+
+    def deliver(signum: int) -> None:
+        handler = previous.get(signum)
+        if callable(handler):
+            handler(signum, None)
+        elif handler in (signal.SIG_DFL, None):
+            signal.signal(signum, signal.SIG_DFL)
+            signal.raise_signal(signum)
 
     def hold(signum, frame):
-        caught.append(signum)
+        if holding[0]:
+            caught.append(signum)
+        else:  # the block is over but this handler is still installed (a signal cut the restoring short)
+            deliver(signum)
 
     try:
         for s in signums:
             previous[s] = signal.signal(s, hold)
         yield
     finally:
+        holding[0] = False
         for s, handler in previous.items():
             signal.signal(s, handler if handler is not None else signal.SIG_DFL)
         if caught:
-            signum = caught[0]
-            handler = previous.get(signum)
-            if callable(handler):
-                handler(signum, None)
-            elif handler in (signal.SIG_DFL, None):
-                signal.raise_signal(signum)
+            deliver(caught[0])
 
 
 class AtomicOutput:
@@ -331,9 +339,12 @@ class AtomicOutput:
             except BaseException:
                 os.close(fd)
                 raise
-            if _same_file(fd, self.temporary):
+            if _same_file(fd, self.temporary) and os.fstat(fd).st_nlink == 1:
                 break
-            os.close(fd)  # renamed away by the writer we waited for: take a fresh one
+            if _same_file(fd, self.temporary):  # a SIGKILL between link and unlink: it is the target too
+                with contextlib.suppress(OSError):
+                    os.unlink(self.temporary)
+            os.close(fd)  # renamed away by the writer we waited for, or unlinked above: take a fresh one
         else:
             raise OutputBusy(errno.EBUSY, f"{self.path}: is being written by another process", self.path)
         self._fd = fd

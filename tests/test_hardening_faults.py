@@ -61,8 +61,8 @@ _spec.loader.exec_module(crash_writer)
 
 #: Faults injected by the deterministic tests below, and MCAP files read back after a fault
 #: (docs/reliability.md; the hypothesis tests add their example counts).
-DETERMINISTIC_FAULTS = 28
-RECOVERED_FILES = 21
+DETERMINISTIC_FAULTS = 29
+RECOVERED_FILES = 22
 
 # A constant-speed run of the general rotor with unbalance and gravity, reduced model: about
 # 4 s of simulated time per second on the test machine, 5 kB per simulated ms in the log.
@@ -475,12 +475,14 @@ class _Interrupt:
         return self.each_line
 
 
-def _record_with_interrupt(path: str, trap: _Interrupt, arm_at_block: int = 0) -> tuple[int, int]:
+def _record_with_interrupt(path: str, trap: _Interrupt, arm_at_block: int = -1) -> tuple[int, int]:
     """Write _SOURCE in blocks of 50 (a chunk every 101 samples) under ``trap``, armed from
     block ``arm_at_block`` on. Returns the samples of the write_block calls that returned, and
     the samples the recorder had accepted (part of an interrupted block may be)."""
     returned = 0
     recorder = None
+    if arm_at_block < 0:  # from the opening of the log on
+        sys.settrace(trap.calls)
     try:
         with mcaplog.RunRecorder(
             path, nodes=_SOURCE.nodes, bearing_nodes=_SOURCE.bearing_nodes, metadata={"purpose": "interrupt"},
@@ -497,6 +499,8 @@ def _record_with_interrupt(path: str, trap: _Interrupt, arm_at_block: int = 0) -
                 sys.settrace(None)
     except KeyboardInterrupt:
         assert trap.fired
+    finally:
+        sys.settrace(None)
     return returned, recorder.samples if recorder is not None else 0
 
 
@@ -512,7 +516,7 @@ def _lines_in_a_run() -> int:
 def check_interrupted_log(path, returned: int, accepted: int, trap: _Interrupt) -> None:
     """The file of an interrupted recorder: valid for mcap's readers (CRCs on, a summary that
     counts what is there, or none) and holding every accepted sample, bit for bit."""
-    if not os.path.getsize(path):  # interrupted before the first byte: nothing to read
+    if not os.path.exists(path) or not os.path.getsize(path):  # interrupted before the first byte: nothing to read
         assert accepted == 0
         return
     view = mcap_view(path)
@@ -575,23 +579,26 @@ def test_ctrl_c_in_the_middle_of_a_record_keeps_the_samples_accepted(tmp_path):
 
 
 #: Lines where an interrupt once did harm, or could: the end of finish(), a record written but not
-#: yet accounted for, a write cut in two, mcap's record builder swapping its buffer, the closing itself.
-_DELICATE = [
-    ("finish", os.path.join("mcaplog", "writer.py"), '_state = "finished"'),
-    ("_commit", os.path.join("mcaplog", "writer.py"), "sink.flush()"),
-    ("write", os.path.join("mcaplog", "writer.py"), "view = view[n:]"),
-    ("end", os.path.join("mcap", "data_stream.py"), "BytesIO()"),
-    ("_close", os.path.join("mcaplog", "writer.py"), "closed=True"),
-    ("_write_chunk", os.path.join("mcaplog", "writer.py"), "self._chunk_indexes.append("),
-]
+#: yet accounted for, a write cut in two, mcap's record builder swapping its buffer, the closing,
+#: the chunk index, each in the first block and in the twelfth; and the header, before any byte
+#: (armed from the opening on).
+_WRITER = os.path.join("mcaplog", "writer.py")
+_DELICATE = {
+    f"{name}, block {block}": (function, path_part, line, block)
+    for name, function, path_part, line in [
+        ("end of finish", "finish", _WRITER, '_state = "finished"'),
+        ("written not counted", "_commit", _WRITER, "sink.flush()"),
+        ("write cut", "write", _WRITER, "view = view[n:]"),
+        ("buffer swap", "end", os.path.join("mcap", "data_stream.py"), "BytesIO()"),
+        ("closing", "_close", _WRITER, "closed=True"),
+        ("index", "_write_chunk", _WRITER, "self._chunk_indexes.append("),
+    ]
+    for block in (0, 11)
+}
+_DELICATE["header, opening"] = ("_write_header", _WRITER, "self._commit(", -1)
 
 
-@pytest.mark.parametrize(
-    "function, path_part, line",
-    _DELICATE,
-    ids=["end of finish", "written not counted", "write cut", "buffer swap", "closing", "index"],
-)
-@pytest.mark.parametrize("arm_at_block", [0, 11])
+@pytest.mark.parametrize("function, path_part, line, arm_at_block", list(_DELICATE.values()), ids=list(_DELICATE))
 def test_ctrl_c_anywhere_in_the_writer_is_still_a_keyboard_interrupt(tmp_path, function, path_part, line, arm_at_block):
     """Ctrl-C at these lines: still a KeyboardInterrupt (once a ValueError, I/O on a closed file,
     a strict xfail), and the file is valid for mcap's readers with every accepted sample."""

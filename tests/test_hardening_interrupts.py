@@ -50,7 +50,7 @@ SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGKILL)
 COMMANDS = ("simulate", "simulate", "replay", "fmu")  # the log is the delicate one: half the cases
 OLD = b"the previous file\n"
 #: Deterministic cases below, for docs/reliability.md: the two-writer, same-file, refusal and full-disk tests.
-DETERMINISTIC_CASES = 28
+DETERMINISTIC_CASES = 29
 
 
 def seed(slow: bool) -> int:
@@ -444,3 +444,18 @@ def test_full_disk_during_csv_export_names_the_csv_and_keeps_the_old_file(bench,
         f"rotorsim: error: writing {csv} failed: File too large; {csv} was not written; the previous run.csv is kept"
     ), line
     assert csv.read_bytes() == OLD and not os.path.exists(partial_name(csv))
+
+
+def test_a_temporary_file_that_is_also_the_target_is_not_reused(tmp_path):
+    """A SIGKILL between publishing (link) and removing the temporary name leaves two names for the
+    finished file: the next export must not truncate it through the temporary name."""
+    from rotorsim.safeio import atomic_output
+
+    target = tmp_path / "run.csv"
+    target.write_bytes(OLD)
+    os.link(target, partial_name(target))
+    with pytest.raises(RuntimeError):
+        with atomic_output(target, force=True) as out:
+            Path(out.temporary).write_bytes(b"new, but the export fails\n")
+            raise RuntimeError("the export fails")
+    assert target.read_bytes() == OLD and not os.path.exists(partial_name(target))

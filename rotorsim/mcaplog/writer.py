@@ -511,9 +511,12 @@ class RunRecorder:
         sink.flush()
         self._s = s._replace(offset=s.offset + len(data), crc=zlib.crc32(data, s.crc), **changes)
 
-    def _open(self, record: dict[str, str], scenario_name: str, scenario_text: str) -> None:
+    def _write_header(self) -> None:
         header = Header(profile="", library=f"rotorsim {__version__}; {LIBRARY_IDENTIFIER}")
         self._commit(self._s, MAGIC + _record(header), stage=_HEADER)
+
+    def _open(self, record: dict[str, str], scenario_name: str, scenario_text: str) -> None:
+        self._write_header()
         self._add_metadata(RUN_METADATA, record, stage=_RUN)
         s = self._s
         attachment = Attachment(
@@ -660,11 +663,15 @@ class RunRecorder:
 
         if self._s.closed:
             return
+        if self._s.stage < _HEADER:  # interrupted before the first byte: still a valid (empty) MCAP file
+            step(self._write_header)
         if self._s.stage >= _READY and not self._s.end_record:
             step(self._write_chunk)
             step(lambda: self._add_metadata(name, make_record(self._s), end_record=name))
         for with_summary in (True, False):
             s = self._s
+            if s.stage < _HEADER:
+                break  # not even the header fits: leave the file empty
             try:
                 self._commit(s, self._tail(s, with_summary), closed=True)
                 break

@@ -1,0 +1,149 @@
+"""rotorsim.safeio, the one module every output goes through: its rules one by one.
+
+References: the file system itself (inodes, contents, which names exist) before and after,
+and the signal the process sends itself. The command-line behaviour built on these rules is
+tested in test_hardening_interrupts.py with real processes.
+"""
+
+from __future__ import annotations
+
+import errno
+import os
+import signal
+from pathlib import Path
+
+import pytest
+
+from rotorsim import safeio
+
+
+def test_an_export_appears_whole_or_not_at_all(tmp_path):
+    target = tmp_path / "out.csv"
+    with safeio.atomic_output(target) as out:
+        Path(out.temporary).write_text("a,b\n1,2\n")
+        assert not target.exists() and Path(out.temporary).name == ".out.partial.csv"
+    assert target.read_text() == "a,b\n1,2\n" and not os.path.exists(out.temporary)
+    assert out.outcome == f"{target} was written"
+
+
+@pytest.mark.parametrize("existed", [False, True])
+def test_an_interrupted_export_leaves_the_old_file_and_says_so(tmp_path, existed):
+    target = tmp_path / "out.csv"
+    if existed:
+        target.write_text("old\n")
+    with pytest.raises(KeyboardInterrupt) as info:
+        with safeio.atomic_output(target, force=True) as out:
+            Path(out.temporary).write_text("half of the new")
+            raise KeyboardInterrupt
+    assert not os.path.exists(out.temporary)
+    if existed:
+        assert target.read_text() == "old\n"
+        assert info.value.__notes__ == [f"{target} was not written; the previous out.csv is kept"]
+    else:
+        assert not target.exists()
+        assert info.value.__notes__ == [f"{target} was not written; nothing was left in its place"]
+
+
+def test_a_failing_disk_names_the_output_and_what_was_kept(tmp_path):
+    target = tmp_path / "out.csv"
+    target.write_text("old\n")
+    with pytest.raises(safeio.OutputError) as info:
+        with safeio.atomic_output(target, force=True):
+            raise OSError(errno.ENOSPC, "No space left on device")
+    assert (
+        str(info.value)
+        == f"writing {target} failed: No space left on device; {target} was not written; the previous out.csv is kept"
+    )
+    assert info.value.errno == errno.ENOSPC and target.read_text() == "old\n"
+
+
+def test_an_existing_output_needs_force(tmp_path):
+    target = tmp_path / "out.png"
+    target.write_bytes(b"old")
+    with pytest.raises(safeio.OutputExists, match="exists; give --force to overwrite it"):
+        with safeio.atomic_output(target, force=False):
+            pytest.fail("must not start")
+    with safeio.output_policy(force=False):
+        with pytest.raises(safeio.OutputExists):
+            safeio.check_output(target)
+    assert target.read_bytes() == b"old"
+
+
+def test_inputs_are_compared_by_inode(tmp_path):
+    source = tmp_path / "s.toml"
+    source.write_text("x = 1\n")
+    (tmp_path / "link.toml").symlink_to(source)
+    os.link(source, tmp_path / "hard.toml")
+    with safeio.output_policy(force=True, inputs=[source]):
+        for name in ("s.toml", "link.toml", "hard.toml"):
+            with pytest.raises(safeio.SameAsInput, match="is an input of this command"):
+                safeio.check_output(tmp_path / name)
+            with pytest.raises(safeio.SameAsInput):
+                safeio.open_exclusive(tmp_path / name)
+    assert source.read_text() == "x = 1\n"
+
+
+def test_one_writer_per_output(tmp_path):
+    target = tmp_path / "out.csv"
+    with safeio.atomic_output(target) as first:
+        Path(first.temporary).write_text("first")
+        with pytest.raises(safeio.OutputBusy, match="is being written by another process"):
+            with safeio.atomic_output(target):
+                pass
+    assert target.read_text() == "first"
+    fd = safeio.open_exclusive(tmp_path / "run.mcap")
+    try:
+        with pytest.raises(safeio.OutputBusy, match="this log is being written by another process"):
+            safeio.open_exclusive(tmp_path / "run.mcap", force=True)
+    finally:
+        os.close(fd)
+
+
+def test_a_forced_log_is_a_fresh_file_and_a_reader_of_the_old_keeps_it(tmp_path):
+    log = tmp_path / "run.mcap"
+    log.write_bytes(b"old log")
+    with open(log, "rb") as reader:
+        with pytest.raises(safeio.OutputExists):
+            safeio.open_exclusive(log, force=False)
+        fd = safeio.open_exclusive(log, force=True)
+        os.write(fd, b"new")
+        os.close(fd)
+        assert reader.read() == b"old log"
+    assert log.read_bytes() == b"new" and sorted(p.name for p in tmp_path.iterdir()) == ["run.mcap"]
+
+
+def test_a_directory_or_fifo_is_not_an_output(tmp_path):
+    os.mkfifo(tmp_path / "fifo")
+    for path in (tmp_path, tmp_path / "fifo"):
+        with pytest.raises(safeio.OutputError, match="not a file that can be written"):
+            safeio.check_output(path, force=True)
+
+
+def test_deferred_signals_hold_sigint_until_the_block_ends():
+    reached = []
+    with pytest.raises(KeyboardInterrupt):
+        with safeio.deferred_signals():
+            os.kill(os.getpid(), signal.SIGINT)
+            reached.append("the end of the block")  # not cut short
+    assert reached == ["the end of the block"]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def test_deferred_signals_give_sigterm_to_its_own_handler():
+    seen = []
+    previous = signal.signal(signal.SIGTERM, lambda signum, frame: seen.append(signum))
+    try:
+        with safeio.deferred_signals():
+            os.kill(os.getpid(), signal.SIGTERM)
+            assert seen == []
+        assert seen == [signal.SIGTERM]
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def test_outcomes_are_recorded_within_a_command(tmp_path):
+    with safeio.output_policy(force=False):
+        with safeio.atomic_output(tmp_path / "a.csv") as out:
+            Path(out.temporary).write_text("a")
+        assert safeio.outcomes() == [f"{tmp_path / 'a.csv'} was written"]
+    assert safeio.outcomes() == []
