@@ -176,3 +176,30 @@ def test_foxglove_layout_paths_exist_in_the_schema():
     script = layout["userNodes"]["rotorsim-speed-rpm"]["sourceCode"]
     assert '"/rotor/state"' in script and "event.message.speed" in script and "speed" in state.fields_by_name
     assert any(p == "/studio_script/speed_rpm.speed_rpm" for p in paths)
+
+
+def test_message_indexes_point_at_their_messages(path):
+    """The recorder writes message indexes itself (vectorised): mcap's reader parses them, and each
+    entry names the offset of a message record with that log time in its chunk."""
+    import struct
+
+    from mcap.opcode import Opcode
+    from mcap.records import Chunk, MessageIndex
+    from mcap.stream_reader import breakup_chunk, get_chunk_data_stream
+
+    with open(path, "rb") as f:
+        records = list(StreamReader(f, validate_crcs=True, emit_chunks=True).records)
+    chunks = [r for r in records if isinstance(r, Chunk)]
+    indexes = [r for r in records if isinstance(r, MessageIndex)]
+    assert len(chunks) == len(indexes) > 1
+    total = 0
+    for chunk, index in zip(chunks, indexes):
+        stream, size = get_chunk_data_stream(chunk, validate_crc=True)
+        data = stream.read(size)
+        messages = breakup_chunk(chunk, validate_crc=True)
+        assert [lt for lt, _ in index.records] == [m.log_time for m in messages]
+        for log_time, offset in index.records:
+            opcode, _, channel, _, at = struct.unpack_from("<BQHIQ", data, offset)
+            assert (opcode, channel, at) == (Opcode.MESSAGE, index.channel_id, log_time)
+        total += len(index.records)
+    assert total == SAMPLES
