@@ -18,6 +18,7 @@ EPILOG = (
     "Speeds on the command line and in the output are in rpm, or in rad/s with --units si (JSON keys and CSV "
     "columns carry the unit). Scenario format: docs/scenario-format.md."
 )
+FORCE_HELP = "overwrite output files that exist (never the input files)"
 
 
 class CliError(Exception):
@@ -101,8 +102,12 @@ def _units(args) -> Units:
 
 
 def _save_figure(fig, path) -> str:
-    """Write a figure and say where (stderr, so that stdout stays one table or one JSON object)."""
-    fig.savefig(path)
+    """Write a figure atomically (:func:`rotorsim.safeio.save_figure`, which follows the
+    command's --force and input check) and say where (stderr, so that stdout stays one table
+    or one JSON object)."""
+    from .safeio import save_figure
+
+    save_figure(fig, path)
     print(f"rotorsim: wrote {path}", file=sys.stderr)
     return str(path)
 
@@ -110,10 +115,12 @@ def _save_figure(fig, path) -> str:
 def _write_csv(args, table: dict) -> None:
     """``--csv FILE``: the command's table (:mod:`rotorsim.tables`) with speeds in the chosen unit."""
     if getattr(args, "csv", None):
+        from .safeio import atomic_output
         from .tables import write_csv
 
         u = _units(args)
-        write_csv(dict(u.key(k, v) for k, v in table.items()), args.csv)
+        with atomic_output(args.csv) as out:
+            write_csv(dict(u.key(k, v) for k, v in table.items()), out.temporary)
         print(f"rotorsim: wrote {args.csv}", file=sys.stderr)
 
 
@@ -343,7 +350,7 @@ class _ProgressBar:
 
 
 class Terminated(BaseException):
-    """SIGTERM during a run: unwinds like Ctrl-C so that logs are closed properly."""
+    """SIGTERM during a command: unwinds like Ctrl-C so that logs are closed and exports discarded."""
 
 
 def _on_sigterm(signum, frame):
@@ -385,14 +392,32 @@ def _window_line(window: dict) -> str:
     return f"order tracking: stationary frame, Hann window of {window['revolutions']:g} revolutions centred on each sample"
 
 
-def cmd_simulate(args) -> None:
-    import signal
+def _distinct_outputs(**paths) -> None:
+    """Refuse two options that name the same output file (one would overwrite the other)."""
+    seen: dict[str, str] = {}
+    for option, path in paths.items():
+        if not path:
+            continue
+        real = os.path.realpath(path)
+        if real in seen:
+            raise CliError(f"--{seen[real]} and --{option} name the same file {path}; give them different names")
+        seen[real] = option
 
+
+def _check_outputs(*paths) -> None:
+    """Refuse, before any work, outputs that exist (without --force) or that are inputs."""
+    from .safeio import check_output
+
+    for path in paths:
+        if path:
+            check_output(path)
+
+
+def cmd_simulate(args) -> None:
     from .runs import run_scenario, run_summary
 
-    if hasattr(signal, "SIGTERM"):
-        signal.signal(signal.SIGTERM, _on_sigterm)
-
+    _distinct_outputs(out=args.out, plot=args.plot)
+    _check_outputs(args.out, args.plot)
     u = _units(args)
     scenario, system = _load(args.scenario)
     bar = _ProgressBar(enabled=not args.quiet and (sys.stderr.isatty() or os.environ.get("ROTORSIM_PROGRESS") == "1"), units=u)
@@ -449,6 +474,11 @@ def _logged_critical_speeds(run):
 def cmd_replay(args) -> None:
     from .mcaplog import export_csv, read_run, summarize
 
+    orbit = None
+    if args.plot:
+        orbit = (args.plot[:-4] if args.plot.endswith(".png") else args.plot) + "-orbit.png"
+    _distinct_outputs(csv=args.csv, plot=args.plot, orbit=orbit)
+    _check_outputs(args.csv, args.plot, orbit)
     u = _units(args)
     run = read_run(args.log)
     info = summarize(run)
@@ -463,7 +493,6 @@ def cmd_replay(args) -> None:
     if args.plot and res.samples:
         from . import plot
 
-        base = args.plot[:-4] if args.plot.endswith(".png") else args.plot
         if res.samples > 1 and np.ptp(res.speed * RPM) > 1.0:
             crit = _logged_critical_speeds(run)
             fig = plot.runup(
@@ -473,7 +502,7 @@ def cmd_replay(args) -> None:
             fig = plot.traces(res, title=f"Replay: {run.scenario_name}", speed_unit=u.name)
         out["plots"] = [_save_figure(fig, args.plot)]
         fig = plot.orbit(res, node=res.nodes[len(res.nodes) // 2], title=f"Orbit: {run.scenario_name}")
-        out["plots"].append(_save_figure(fig, base + "-orbit.png"))
+        out["plots"].append(_save_figure(fig, orbit))
     rows = [
         f"{args.log}: {run.scenario_name}",
         f"  status:  {info['status']}{'' if run.complete else '  (the run did not finish or the file is damaged)'}",
@@ -500,6 +529,7 @@ def cmd_demo(args) -> None:
     from .assembly import assemble
     from .orders import WINDOW_REVOLUTIONS
     from .runs import run_scenario
+    from .safeio import atomic_output
     from .scenario import load, run_settings
 
     u = _units(args)
@@ -507,7 +537,10 @@ def cmd_demo(args) -> None:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     scen_path = out / "demo.toml"
-    scen_path.write_text(files("rotorsim.data").joinpath("demo.toml").read_text(encoding="utf-8"), encoding="utf-8")
+    with atomic_output(scen_path) as written:
+        Path(written.temporary).write_text(
+            files("rotorsim.data").joinpath("demo.toml").read_text(encoding="utf-8"), encoding="utf-8"
+        )
     scenario = load(scen_path)
     rs = run_settings(scenario)
     system = assemble(scenario.rotor)
@@ -584,6 +617,10 @@ def _common(s, csv=False) -> None:
         s.add_argument("--csv", metavar="FILE.csv", help="also write the results as a CSV table (units in the column names)")
 
 
+def _force(s, help_=FORCE_HELP) -> None:
+    s.add_argument("--force", action="store_true", help=help_)
+
+
 def _window(s) -> None:
     from .orders import WINDOW_REVOLUTIONS
 
@@ -621,6 +658,8 @@ def build_parser() -> argparse.ArgumentParser:
         if plot:
             s.add_argument("--plot", metavar="FILE.png", help="write a figure (the format follows the extension)")
         _common(s, csv=csv)
+        if plot or csv:
+            _force(s)
         s.set_defaults(func=func)
         return s
 
@@ -677,6 +716,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     s.add_argument("--out", default="rotorsim-demo", metavar="DIR", help="output folder (default ./rotorsim-demo)")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
+    _force(s, "overwrite the files of an earlier demo in DIR")
     _common(s)
     s.set_defaults(func=cmd_demo)
     s = sub.add_parser(
@@ -690,9 +730,12 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--csv", metavar="OUT.csv", help="export every sample to CSV")
     s.add_argument("--plot", metavar="OUT.png", help="order-tracked amplitude vs speed (run-ups) or time traces, plus an orbit")
     _common(s)
+    _force(s)
     _window(s)
     s.set_defaults(func=cmd_replay)
-    add_fmu_command(sub)
+    s = add_fmu_command(sub)
+    if not any("--force" in a.option_strings for a in s._actions):
+        _force(s)
     # -- design studies: sweep, sweep-plot (handlers in rotorsim/sweep/cli.py) --
     from .sweep.cli import add_sweep_commands
 
@@ -700,8 +743,28 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _inputs(args) -> list[str]:
+    """The files a command reads: no output may be one of them (compared by inode)."""
+    return [p for p in (getattr(args, "scenario", None), getattr(args, "log", None)) if isinstance(p, str)]
+
+
+def _interrupted(exc: BaseException) -> str:
+    """One line on what an interrupted command leaves: the outputs it completed, and the notes
+    that the outputs in progress added to the exception (the log closed, an export discarded)."""
+    from .safeio import outcomes
+
+    said = []
+    for text in [*outcomes(), *getattr(exc, "__notes__", ())]:
+        if text and "\n" not in text and text not in said:
+            said.append(text)
+    return "rotorsim: interrupted; " + ("; ".join(said) if said else "no output was written")
+
+
 def main(argv=None) -> int:
+    import signal
+
     from .model import ModelError
+    from .safeio import output_policy
     from .scenario import ScenarioError
 
     parser = build_parser()
@@ -710,7 +773,16 @@ def main(argv=None) -> int:
         parser.print_help()
         return 2
     try:
-        args.func(args)
+        previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    except (AttributeError, ValueError):  # no SIGTERM, or not the main thread
+        previous = None
+    try:
+        with output_policy(force=getattr(args, "force", False), inputs=_inputs(args)):
+            try:
+                args.func(args)
+            except (KeyboardInterrupt, Terminated) as exc:
+                print(_interrupted(exc), file=sys.stderr)  # inside the policy: it knows what was written
+                return 130
         sys.stdout.flush()  # a closed pipe shows here, not at exit
     except BrokenPipeError:
         # `rotorsim ... | head`: the reader has gone; end quietly, as other command-line tools do
@@ -720,9 +792,12 @@ def main(argv=None) -> int:
     except (ScenarioError, ModelError, CliError, ValueError, OSError) as exc:
         print(f"rotorsim: error: {exc}", file=sys.stderr)
         return 2
-    except (KeyboardInterrupt, Terminated):
-        print("rotorsim: interrupted; any log written so far was closed and stays readable", file=sys.stderr)
+    except (KeyboardInterrupt, Terminated):  # a second interrupt while the first was reported
+        print("rotorsim: interrupted", file=sys.stderr)
         return 130
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
     return 0
 
 

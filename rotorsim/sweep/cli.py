@@ -214,6 +214,7 @@ def cmd_sweep_plot(args) -> None:
         except (tomllib.TOMLDecodeError, UnicodeDecodeError):
             title = None
     fig = plot.sweep(table, xs, ys, color=args.color, title=title if isinstance(title, str) else None)
-    path = args.output or default
-    fig.savefig(path)
+    from ..safeio import save_figure
+
+    path = save_figure(fig, args.output or default)
     print(f"plot: {path}")
