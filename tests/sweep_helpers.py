@@ -12,14 +12,15 @@ from .conftest import SCENARIOS
 
 
 def write_base(folder: Path, **simulation) -> Path:
-    """The Table 3 rotor's run-up scenario, shortened to 0 -> 3000 rpm in 0.1 s (4 modes per plane).
+    """The Table 3 rotor's run-up scenario, shortened to 0 -> 6000 rpm in 0.2 s (4 modes per plane).
 
-    A tenth of a second of CPU per case, so that sweeps of a dozen cases stay short; the
-    physics is that of ``scenarios/runup_general_rotor.toml``.
+    Ten revolutions, enough for the order tracking's 4-revolution window; a fraction of a
+    second of CPU per case, so that sweeps of a dozen cases stay short; the physics is that
+    of ``scenarios/runup_general_rotor.toml``.
     """
     data = tomllib.loads((SCENARIOS / "runup_general_rotor.toml").read_text())
     data = copy.deepcopy(data)
-    data["simulation"].update({"stop_rpm": 3000.0, "duration": 0.1, "modes": 4, "sample_rate": 1000.0, "outputs": [1, 8]})
+    data["simulation"].update({"stop_rpm": 6000.0, "duration": 0.2, "modes": 4, "sample_rate": 1000.0, "outputs": [1, 8]})
     data["simulation"].update(simulation)
     path = folder / "base.toml"
     path.write_text("# base of the sweep tests\n" + tomli_w.dumps(data))
@@ -78,7 +79,7 @@ CROSSED = (
     + """
 [[grid]]
 key = "simulation.stop_rpm"
-values = [2500.0, 3000.0]
+values = [5000.0, 6000.0]
 """
 )
 

@@ -68,7 +68,7 @@ def test_grid_order_crossed_and_zipped(tmp_path):
         "loads.unbalance_scale",
     )
     # Reference order: product of the axes (zipped bearings, then stop_rpm), then the draws.
-    expected = list(itertools.product([(2.0e7, 2.5e7), (4.0e7, 5.0e7)], [2500.0, 3000.0], range(3)))
+    expected = list(itertools.product([(2.0e7, 2.5e7), (4.0e7, 5.0e7)], [5000.0, 6000.0], range(3)))
     for i, ((k1, k2), stop, draw) in enumerate(expected):
         values, d = sweep.case_values(i)
         assert (values["bearings[1].k"], values["bearings[2].k"], values["simulation.stop_rpm"], d) == (k1, k2, stop, draw)
