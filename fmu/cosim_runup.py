@@ -42,7 +42,8 @@ def run(rotor: Path, drive: Path, stop: float = 3.0, step: float = 1e-3, setpoin
     r = execution.add_local_slave(CosimLocalSlave(fmu_path=str(rotor), instance_name="rotor"))
     d = execution.add_local_slave(CosimLocalSlave(fmu_path=str(drive), instance_name="drive"))
     rv, dv = variables(execution, r), variables(execution, d)
-    execution.string_initial_value(r, rv["drive"], "torque")
+    if "drive_torque" not in rv:
+        raise ValueError(f"{rotor} is not a torque-drive rotor FMU: build it with `rotorsim fmu SCENARIO --drive torque`")
     execution.real_initial_value(d, dv["setpoint"], setpoint)
     execution.real_initial_value(d, dv["setpoint_rate"], rate)
     execution.connect_real_variables(d, dv["drive_torque"], r, rv["drive_torque"])
@@ -79,15 +80,18 @@ def summary(series: dict) -> dict:
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--rotor", type=Path, help="rotor FMU (default: build it from fmu/scenarios/general_rotor_runup.toml)")
-    p.add_argument("--drive", type=Path, help="drive FMU (default: build fmu/rotorsim_drive.py)")
+    p.add_argument(
+        "--rotor", type=Path, help="torque-drive rotor FMU (default: build it from fmu/scenarios/general_rotor_runup.toml)"
+    )
+    p.add_argument("--drive", type=Path, help="drive FMU (default: build it, rotorsim fmu --drive-example)")
     p.add_argument("--stop", type=float, default=3.0, help="simulated time (s)")
     p.add_argument("--csv", type=Path, help="write the samples here")
     args = p.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
         from rotorsim.fmubuild import build_drive_fmu, build_fmu
 
-        rotor = args.rotor or build_fmu(HERE / "scenarios" / "general_rotor_runup.toml", Path(tmp) / "Rotor.fmu")
+        scenario = HERE / "scenarios" / "general_rotor_runup.toml"
+        rotor = args.rotor or build_fmu(scenario, Path(tmp) / "Rotor.fmu", drive="torque")
         drive = args.drive or build_drive_fmu(Path(tmp) / "Drive.fmu")
         series = run(rotor, drive, stop=args.stop)
     if args.csv:

@@ -1,6 +1,6 @@
 """The rotor FMU's interface: one list of variables for every FMU rotorsim builds.
 
-Both the pythonfmu FMU (``fmu/rotorsim_rotor.py``) and the standalone compiled FMU
+Both the Python FMU (``rotorsim/fmu/rotorsim_rotor.py``) and the standalone compiled FMU
 take their variables from :func:`variables`, so that an importer can swap one for the
 other: the same names, value references (their order here), types, causalities,
 variabilities, start values, units and descriptions.  The list depends only on the
@@ -96,7 +96,14 @@ def variables(spec: dict) -> list[FmuVariable]:
         out.append(FmuVariable(name, type_, causality, variability, start, unit if type_ == "Real" else None, description))
 
     par, inp, outp = "parameter", "input", "output"
-    add("String", "scenario", par, "", None, "scenario: empty = the one embedded at build time, else a TOML file path or TOML text")
+    add(
+        "String",
+        "scenario",
+        par,
+        "",
+        None,
+        "scenario: empty = the one embedded at build time, else a TOML file path or TOML text",
+    )
     add("Integer", "modes", par, int(spec["modes"]), None, "modes per plane of the reduced model, 0 = full model")
     add("Boolean", "gravity", par, bool(spec["gravity"]), None, "apply the scenario's gravity")
     add("Real", "unbalance_scale", par, 1.0 if spec["unbalance"] else 0.0, "1", "factor on the scenario's unbalance")
@@ -105,11 +112,25 @@ def variables(spec: dict) -> list[FmuVariable]:
         add("Real", "initial_speed", par, float(spec["initial_speed"]), "rad/s", "spin speed at the start time")
         add("Real", "load_torque", par, float(spec["load_torque"]), "N.m", "constant load torque T_0 (against the spin)")
         add("Real", "load_viscous", par, float(spec["load_viscous"]), "N.m.s/rad", "viscous load coefficient c_1 (torque c_1 Ω)")
-        add("Real", "load_quadratic", par, float(spec["load_quadratic"]), "N.m.s2/rad2", "quadratic load coefficient c_2 (torque c_2 Ω|Ω|)")
+        add(
+            "Real",
+            "load_quadratic",
+            par,
+            float(spec["load_quadratic"]),
+            "N.m.s2/rad2",
+            "quadratic load coefficient c_2 (torque c_2 Ω|Ω|)",
+        )
         add("Real", "drive_torque", inp, float(spec["drive_torque"]), "N.m", "drive torque on the spin, held over a step")
     else:
         add("Real", "speed", inp, float(spec["initial_speed"]), "rad/s", VARIABLES["speed"][1] + " at the start of a step")
-        add("Real", "acceleration", inp, float(spec["acceleration"]), "rad/s2", VARIABLES["acceleration"][1] + ", held over a step")
+        add(
+            "Real",
+            "acceleration",
+            inp,
+            float(spec["acceleration"]),
+            "rad/s2",
+            VARIABLES["acceleration"][1] + ", held over a step",
+        )
     for node, (fy, fz) in zip(spec["force_nodes"], spec["forces"]):
         add("Real", f"node{node}.force_y", inp, float(fy), "N", f"external force at node {node} along y, stationary frame")
         add("Real", f"node{node}.force_z", inp, float(fz), "N", f"external force at node {node} along z, stationary frame")

@@ -31,7 +31,7 @@ RPM = 30.0 / math.pi
 @pytest.fixture(scope="module")
 def runup(tmp_path_factory):
     d = tmp_path_factory.mktemp("cosim")
-    rotor, drive = build(d), build(d, name="Drive.fmu", drive=True)
+    rotor, drive = build(d), build(d, name="Drive.fmu", drive_example=True)
     run = subprocess.run(
         [sys.executable, str(ROOT / "fmu" / "cosim_runup.py"), "--rotor", str(rotor), "--drive", str(drive), "--stop", "3.0"],
         capture_output=True,

@@ -1,11 +1,14 @@
-"""Helpers of the FMU tests: build the FMUs once per test module, run a host script in a subprocess.
+"""Helpers of the FMU tests: build FMUs, run a host script in a subprocess, as a user would.
 
 Each FMU test runs its importer in a subprocess: the FMU lives inside the importer's
-Python (pythonfmu), so a crash or a leaked module must not take pytest with it.
+Python, so a crash or a leaked module must not take pytest with it, and the exit
+status is part of what is checked.  The subprocesses get the user's environment
+unchanged (no thread pinning, no PYTHONPATH, no PYTHONHOME): the FMU must work in it.
 """
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import subprocess
@@ -15,36 +18,70 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 HOSTS = Path(__file__).resolve().parent
 SCENARIO = ROOT / "fmu" / "scenarios" / "general_rotor_runup.toml"
+PY313 = Path("/root/.pyenv/versions/3.13.0/bin/python3.13")
 
 
-def env() -> dict:
-    """The subprocess environment: single-threaded BLAS (small matrices; 2 shared cores)."""
+def env(**extra) -> dict:
+    """The user's environment, plus ``extra`` (for a test that pins, say so at the call)."""
     e = dict(os.environ)
-    e.setdefault("OPENBLAS_NUM_THREADS", "1")
-    e["PYTHONPATH"] = os.pathsep.join([str(ROOT), e.get("PYTHONPATH", "")]).rstrip(os.pathsep)
+    e.update(extra)
     return e
 
 
-def build(directory: Path, scenario: Path = SCENARIO, name: str = "Rotor.fmu", drive: bool = False) -> Path:
-    """Build an FMU with the CLI's build helper in a subprocess; returns its path."""
+def build(
+    directory: Path,
+    scenario: Path = SCENARIO,
+    name: str = "Rotor.fmu",
+    drive_example: bool = False,
+    drive: str | None = None,
+    python: str | Path = sys.executable,
+    extra: tuple[str, ...] = (),
+) -> Path:
+    """Build an FMU with the CLI (``rotorsim fmu``) of ``python`` in a subprocess; returns its path."""
     out = Path(directory) / name
-    args = ["--drive-example", "-o", str(out)] if drive else [str(scenario), "-o", str(out)]
+    args = ["--drive-example", "-o", str(out)] if drive_example else [str(scenario), "-o", str(out)]
+    if drive:
+        args += ["--drive", drive]
     run = subprocess.run(
-        [sys.executable, "-m", "rotorsim.fmubuild", *args], capture_output=True, text=True, env=env(), timeout=120
+        [str(python), "-m", "rotorsim.fmubuild", *args, *extra], capture_output=True, text=True, env=env(), timeout=300
     )
     assert run.returncode == 0, run.stderr
     return out
 
 
-def run_host(script: str, *args, timeout: float = 120) -> dict:
-    """Run tests/fmu_hosts/SCRIPT in a fresh Python; it prints one JSON object as its last line."""
+def run_host(script: str, *args, timeout: float = 300, python: str | Path = sys.executable, **extra_env) -> dict:
+    """Run tests/fmu_hosts/SCRIPT in a fresh Python; asserts exit status 0; returns its last line's JSON."""
     run = subprocess.run(
-        [sys.executable, str(HOSTS / script), *map(str, args)], capture_output=True, text=True, env=env(), timeout=timeout
+        [str(python), str(HOSTS / script), *map(str, args)],
+        capture_output=True,
+        text=True,
+        env=env(**extra_env),
+        timeout=timeout,
     )
     assert run.returncode == 0, (
         f"{script} exited with {run.returncode}\nstdout:\n{run.stdout[-3000:]}\nstderr:\n{run.stderr[-3000:]}"
     )
     return json.loads(run.stdout.strip().splitlines()[-1])
+
+
+@functools.cache
+def python313() -> Path | None:
+    """A Python 3.13 with this checkout installed (the test extra), or None.
+
+    $ROTORSIM_PY313 names it (.ci/run makes such a venv from pyenv's 3.13 and sets it);
+    pyenv's 3.13 itself is used if rotorsim from this checkout is importable there.
+    """
+    candidates = [os.environ.get("ROTORSIM_PY313", ""), str(PY313)]
+    for c in candidates:
+        if c and Path(c).is_file():
+            probe = subprocess.run(
+                [c, "-c", "import rotorsim, fmpy, sys; print(rotorsim.__file__); assert sys.version_info[:2] == (3, 13)"],
+                capture_output=True,
+                text=True,
+            )
+            if probe.returncode == 0 and Path(probe.stdout.strip()).resolve().is_relative_to(ROOT):
+                return Path(c)
+    return None
 
 
 def reference(scenario: Path = SCENARIO, **overrides):
@@ -70,3 +107,10 @@ def relative(a, b) -> float:
 
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     return float(np.abs(a - b).max() / np.abs(b).max())
+
+
+def value_references(fmu: Path) -> dict[str, int]:
+    """name -> value reference, from the FMU's modelDescription."""
+    from fmpy import read_model_description
+
+    return {v.name: v.valueReference for v in read_model_description(str(fmu)).modelVariables}

@@ -1,7 +1,7 @@
 """FMPy drives the rotor FMU through lifecycle misuse: many instantiate/free cycles, reset and
 re-initialise, zero and out-of-order steps. Prints one JSON object with what happened.
 
-usage: fmpy_misuse.py ROTOR.fmu
+usage: fmpy_misuse.py KINEMATIC.fmu   (the rotor FMU built with the kinematic drive)
 """
 
 import json
@@ -56,10 +56,10 @@ for name, action in {
     s = Slave(path, name)
     try:
         action(s)
-        raised = None
+        raised, status = None, 0
     except Exception as exc:
-        raised = type(exc).__name__
-    out[name] = {"raised": raised, "messages": [m[2] for m in MESSAGES if m[1] >= 3]}
+        raised, status = type(exc).__name__, getattr(exc, "status", None)
+    out[name] = {"raised": raised, "status": status, "messages": [m[2] for m in MESSAGES if m[1] >= 3]}
     s.fmu.freeInstance()
 
 # 4. After all that, a fresh instance still runs.

@@ -1,6 +1,7 @@
 """FMPy drives the rotor FMU step by step: rollback, serialisation, variable steps, two instances.
 
-usage: fmpy_rollback.py ROTOR.fmu   (prints one JSON object of the measured differences)
+usage: fmpy_rollback.py TORQUE.fmu KINEMATIC.fmu   (the rotor FMU built with each drive;
+prints one JSON object of the measured differences)
 """
 
 import json
@@ -9,7 +10,7 @@ import sys
 import numpy as np
 from fmpy_tools import MESSAGES, Slave
 
-path = sys.argv[1]
+path, kinematic = sys.argv[1], sys.argv[2]
 out = ["node1.y", "node4.z", "node8.y", "node2.bearing_fy", "node7.bearing_fz", "spin_speed", "spin_angle"]
 report = {}
 
@@ -50,8 +51,8 @@ b.fmu.freeFMUstate(restored)
 # 3. variable communication steps: 0.5 + 1 + 2.5 ms ends where 4 steps of 1 ms end (exact at constant speed).
 runs = []
 for steps in ((0.5e-3, 1e-3, 2.5e-3), (1e-3,) * 4):
-    s = Slave(path, "k")
-    s.init(drive="kinematic", speed=300.0, acceleration=0.0, node4__force_z=100.0)
+    s = Slave(kinematic, "k")
+    s.init(speed=300.0, acceleration=0.0, node4__force_z=100.0)
     for h in steps:
         s.step(h)
     runs.append(s.get(*out))
@@ -59,10 +60,10 @@ for steps in ((0.5e-3, 1e-3, 2.5e-3), (1e-3,) * 4):
 report["variable_steps_max_rel"] = float(np.max(np.abs(np.subtract(*runs))) / np.max(np.abs(runs[1][:5])))
 
 # 4. two instances with different parameters in one process, stepped alternately.
-c = Slave(path, "c")
-d = Slave(path, "d")
-c.init(drive="kinematic", speed=300.0)
-d.init(drive="kinematic", speed=300.0, modes=4, gravity=False, unbalance_scale=2.0)
+c = Slave(kinematic, "c")
+d = Slave(kinematic, "d")
+c.init(speed=300.0)
+d.init(speed=300.0, modes=4, gravity=False, unbalance_scale=2.0)
 yc, yd = [], []
 for _ in range(50):
     c.step(1e-3)

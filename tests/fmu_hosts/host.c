@@ -1,96 +1,107 @@
-/* A minimal non-Python FMI 2.0 co-simulation host, for tests/test_fmu_c_host.py.
+/* A plain FMI 2.0 co-simulation host in C, for tests/test_fmu_c_host.py.
  *
- * usage: host FMU_DIR MODEL_IDENTIFIER LIBPYTHON STEPS STEP_SIZE VR[,VR...] [MODE]
+ * usage: host FMU_DIR STEPS STEP_SIZE VR[,VR...] [errors]
  *
- * FMU_DIR is the unzipped FMU.  pythonfmu's binary calls the Python C API without
- * linking libpython (it expects to live inside a Python process), so a C host must
- * make libpython's symbols global before loading it: here with
- * dlopen(LIBPYTHON, RTLD_NOW | RTLD_GLOBAL) (LD_PRELOAD=libpython3.x.so does the same;
- * pass "" for LIBPYTHON to rely on that).  The host instantiates the FMU, runs STEPS
- * steps of STEP_SIZE seconds, prints the listed Real value references after each
- * step as "t v1 v2 ...", terminates, frees the instance and returns from main, so
- * that the process exits as any C host does.
+ * FMU_DIR is the unzipped FMU.  The host does only what the FMI 2.0 standard says a
+ * co-simulation master does, and nothing about Python: it reads the model identifier
+ * and the GUID from modelDescription.xml, dlopens binaries/linux64/<id>.so,
+ * instantiates, sets up the experiment, initialises, runs STEPS steps of STEP_SIZE
+ * seconds printing "t v1 v2 ..." (the listed Real value references) after each,
+ * terminates, frees the instance, dlcloses the library and returns from main (so the
+ * process ends through exit(), as every C program does).
  *
- * MODE says who owns the Python interpreter:
- *   "host" (default): the host initialises Python before it loads the FMU and
- *          finalises it before returning from main, as the python executable does;
- *          pythonfmu then finds Python initialised and leaves it alone;
- *   "fmu":  pythonfmu initialises Python itself, and finalises it from its library's
- *          static destructor during exit(), after the destructors of the extension
- *          modules loaded later (numpy, scipy's C++ modules) have already run: this
- *          is the crash at exit of numpy/scipy FMUs in C hosts (docs/fmu.md);
- *   "fmu-dlclose": as "fmu", but dlclose the FMU before returning from main.
+ * With "errors", before stepping it also makes calls that must be refused with
+ * fmi2Error (not fmi2Fatal, no crash) and checks that the instance stays usable: a
+ * negative step, an unknown value reference, a Real read of a String variable.
  */
 #include <dlfcn.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "fmi2Functions.h"
 
+static int errors_logged = 0;
+
 static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
                    fmi2String message, ...) {
     (void)env;
+    if (status >= fmi2Error) errors_logged++;
     fprintf(stderr, "[%s] status %d %s: %s\n", name, (int)status, category ? category : "", message);
 }
 
-#define LOAD(name)                                                               \
-    name##TYPE* name = (name##TYPE*)dlsym(lib, #name);                          \
-    if (!name) {                                                                 \
-        fprintf(stderr, "host: missing symbol %s: %s\n", #name, dlerror());      \
-        return 3;                                                                \
+/* The value of attribute `name` of the first element `tag` in `xml` (into out). */
+static int attribute(const char* xml, const char* tag, const char* name, char* out, size_t n) {
+    const char* p = strstr(xml, tag);
+    if (!p) return -1;
+    char key[64];
+    snprintf(key, sizeof key, " %s=\"", name);
+    const char* end = strchr(p, '>');
+    const char* a = strstr(p, key);
+    if (!a || (end && a > end)) return -1;
+    a += strlen(key);
+    const char* b = strchr(a, '"');
+    if (!b || (size_t)(b - a) >= n) return -1;
+    memcpy(out, a, (size_t)(b - a));
+    out[b - a] = '\0';
+    return 0;
+}
+
+#define LOAD(name)                                                          \
+    name##TYPE* name = (name##TYPE*)dlsym(lib, #name);                     \
+    if (!name) {                                                            \
+        fprintf(stderr, "host: missing symbol %s: %s\n", #name, dlerror()); \
+        return 3;                                                           \
     }
 
-#define CHECK(call)                                                              \
-    do {                                                                         \
-        fmi2Status s_ = (call);                                                  \
-        if (s_ != fmi2OK) {                                                      \
-            fprintf(stderr, "host: %s returned status %d\n", #call, (int)s_);    \
-            return 4;                                                            \
-        }                                                                        \
+#define CHECK(call)                                                           \
+    do {                                                                      \
+        fmi2Status s_ = (call);                                               \
+        if (s_ != fmi2OK) {                                                   \
+            fprintf(stderr, "host: %s returned status %d\n", #call, (int)s_); \
+            return 4;                                                         \
+        }                                                                     \
     } while (0)
 
-typedef void PyInitializeExTYPE(int);
-typedef int PyFinalizeExTYPE(void);
-typedef void* PyEvalSaveThreadTYPE(void);
-typedef void PyEvalRestoreThreadTYPE(void*);
+#define EXPECT_ERROR(call)                                                                  \
+    do {                                                                                    \
+        fmi2Status s_ = (call);                                                             \
+        if (s_ != fmi2Error) {                                                              \
+            fprintf(stderr, "host: %s returned %d, expected fmi2Error (3)\n", #call, (int)s_); \
+            return 5;                                                                       \
+        }                                                                                   \
+    } while (0)
 
 int main(int argc, char** argv) {
-    if (argc != 7 && argc != 8) {
-        fprintf(stderr, "usage: %s FMU_DIR MODEL_IDENTIFIER LIBPYTHON STEPS STEP_SIZE VR[,VR...] [host|fmu|fmu-dlclose]\n", argv[0]);
+    if (argc != 5 && argc != 6) {
+        fprintf(stderr, "usage: %s FMU_DIR STEPS STEP_SIZE VR[,VR...] [errors]\n", argv[0]);
         return 2;
     }
-    const char* mode = argc == 8 ? argv[7] : "host";
-    int own = strcmp(mode, "host") == 0;
     const char* dir = argv[1];
-    const char* id = argv[2];
-    const char* libpython = argv[3];
-    int steps = atoi(argv[4]);
-    double h = atof(argv[5]);
+    int steps = atoi(argv[2]);
+    double h = atof(argv[3]);
+    int errors = argc == 6 && strcmp(argv[5], "errors") == 0;
     fmi2ValueReference vrs[64];
     size_t nvr = 0;
-    for (char* tok = strtok(argv[6], ","); tok && nvr < 64; tok = strtok(NULL, ",")) vrs[nvr++] = (fmi2ValueReference)atoi(tok);
+    for (char* tok = strtok(argv[4], ","); tok && nvr < 64; tok = strtok(NULL, ",")) vrs[nvr++] = (fmi2ValueReference)atoi(tok);
 
-    void* py = libpython[0] ? dlopen(libpython, RTLD_NOW | RTLD_GLOBAL) : dlopen(NULL, RTLD_NOW | RTLD_GLOBAL);
-    if (!py) {
-        fprintf(stderr, "host: cannot load %s: %s\n", libpython, dlerror());
+    char path[4096], uri[4096], id[256], guid[256];
+    snprintf(path, sizeof path, "%s/modelDescription.xml", dir);
+    FILE* f = fopen(path, "rb");
+    if (!f) {
+        fprintf(stderr, "host: cannot read %s\n", path);
         return 3;
     }
-    void* main_thread = NULL;
-    PyFinalizeExTYPE* Py_FinalizeEx = (PyFinalizeExTYPE*)dlsym(py, "Py_FinalizeEx");
-    PyEvalRestoreThreadTYPE* PyEval_RestoreThread = (PyEvalRestoreThreadTYPE*)dlsym(py, "PyEval_RestoreThread");
-    if (own) {
-        PyInitializeExTYPE* Py_InitializeEx = (PyInitializeExTYPE*)dlsym(py, "Py_InitializeEx");
-        PyEvalSaveThreadTYPE* PyEval_SaveThread = (PyEvalSaveThreadTYPE*)dlsym(py, "PyEval_SaveThread");
-        if (!Py_InitializeEx || !PyEval_SaveThread || !Py_FinalizeEx || !PyEval_RestoreThread) {
-            fprintf(stderr, "host: libpython lacks the embedding API\n");
-            return 3;
-        }
-        Py_InitializeEx(0);
-        main_thread = PyEval_SaveThread(); /* release the GIL: the FMU takes it per call */
+    static char xml[1 << 20];
+    size_t n = fread(xml, 1, sizeof xml - 1, f);
+    xml[n] = '\0';
+    fclose(f);
+    if (attribute(xml, "<fmiModelDescription", "guid", guid, sizeof guid) ||
+        attribute(xml, "<CoSimulation", "modelIdentifier", id, sizeof id)) {
+        fprintf(stderr, "host: no guid or CoSimulation modelIdentifier in %s\n", path);
+        return 3;
     }
-    char path[4096], uri[4096];
+
     snprintf(path, sizeof path, "%s/binaries/linux64/%s.so", dir, id);
     void* lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
     if (!lib) {
@@ -108,7 +119,7 @@ int main(int argc, char** argv) {
 
     snprintf(uri, sizeof uri, "file://%s/resources", dir);
     fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
-    fmi2Component c = fmi2Instantiate("rotor", fmi2CoSimulation, "", uri, &callbacks, fmi2False, fmi2True);
+    fmi2Component c = fmi2Instantiate("rotor", fmi2CoSimulation, guid, uri, &callbacks, fmi2False, fmi2False);
     if (!c) {
         fprintf(stderr, "host: fmi2Instantiate failed\n");
         return 4;
@@ -117,6 +128,16 @@ int main(int argc, char** argv) {
     CHECK(fmi2EnterInitializationMode(c));
     CHECK(fmi2ExitInitializationMode(c));
     double t = 0.0, values[64];
+    if (errors) {
+        fmi2ValueReference unknown = 100000, string_vr = 0; /* vr 0 is the scenario parameter (a String) */
+        EXPECT_ERROR(fmi2DoStep(c, t, -h, fmi2True));
+        EXPECT_ERROR(fmi2GetReal(c, &unknown, 1, values));
+        EXPECT_ERROR(fmi2GetReal(c, &string_vr, 1, values));
+        if (errors_logged != 3) {
+            fprintf(stderr, "host: %d error messages logged, expected 3 (one per refused call)\n", errors_logged);
+            return 5;
+        }
+    }
     for (int k = 0; k < steps; k++) {
         CHECK(fmi2DoStep(c, t, h, fmi2True));
         t += h;
@@ -127,13 +148,11 @@ int main(int argc, char** argv) {
     }
     CHECK(fmi2Terminate(c));
     fmi2FreeInstance(c);
-    fflush(stdout);
-    if (own) {
-        PyEval_RestoreThread(main_thread);
-        if (Py_FinalizeEx() != 0) fprintf(stderr, "host: Py_FinalizeEx reported an error\n");
-    } else if (strcmp(mode, "fmu-dlclose") == 0) {
-        dlclose(lib);
+    if (dlclose(lib) != 0) {
+        fprintf(stderr, "host: dlclose failed: %s\n", dlerror());
+        return 6;
     }
+    fflush(stdout);
     fprintf(stderr, "host: done\n");
     return 0;
 }

@@ -9,7 +9,10 @@ Controller (discrete, per communication step h, inputs held):
     e = Ω_set − Ω,   T_cmd = k_p e + k_i ∫e dt,   T_ref = clip(T_cmd, ±T_max)
 with clamping anti-windup (the integral stops while the command saturates in the
 direction of e), and a first-order motor lag T' = (T_ref − T)/τ_m, solved exactly
-over the step.  Built with ``rotorsim fmu --drive-example -o Drive.fmu``.
+over the step.  Built with ``rotorsim fmu --drive-example -o Drive.fmu``; it needs only
+the standard library (and pythonfmu, which the FMU bundles) in the importer's Python.
+A refused call raises :class:`FmuError` (``fmi2Error`` with its text, see
+rotorsim_rotor.py).
 """
 
 from __future__ import annotations
@@ -18,12 +21,8 @@ import math
 
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Real
 from pythonfmu.default_experiment import DefaultExperiment
-from pythonfmu.enums import Fmi2Status
 
-#: References kept for the process lifetime: pythonfmu 0.7.0's class lookup releases one
-#: reference to the module dict per instantiation (see fmu/rotorsim_rotor.py).
-_KEEPALIVE: list = []
-
+#: The drive's units (its N.m/rad gain is not among the rotor's units of rotorsim.fmuspec).
 UNITS = {
     "rad/s": ((0, 0, -1, 1), (("rpm", 30.0 / math.pi),)),
     "rad/s2": ((0, 0, -2, 1), (("rpm/s", 30.0 / math.pi),)),
@@ -34,13 +33,21 @@ UNITS = {
 }
 
 
+class FmuError(Exception):
+    """A refused call: fmi2Error with this text as the log message."""
+
+    fmi_refusal = True
+
+
 class RotorsimDrive(Fmi2Slave):
-    author = "rotorsim"
+    author = "rotorsim contributors"
+    license = "MIT"
+    copyright = "Copyright (c) rotorsim contributors, MIT license"
+    version = "1.0"
     description = "PI speed controller and torque-limited motor (rotorsim co-simulation example)"
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        _KEEPALIVE.append(globals())
         self.modelName = "RotorsimDrive"
         self.default_experiment = DefaultExperiment(start_time=0.0, stop_time=3.0, step_size=1e-3)
         self.units = {}
@@ -75,21 +82,16 @@ class RotorsimDrive(Fmi2Slave):
         )
         self.register_variable(var, nested=False)
 
-    def _fail(self, message):
-        self.log(message, Fmi2Status.error)
-        _KEEPALIVE.append((type(self), self, self.log_queue))
-        raise ValueError(message)
-
     def _set(self, name, value):
         if not math.isfinite(value):
-            self._fail(f"{name} must be finite, got {value}")
+            raise FmuError(f"{name} must be finite, got {value}")
         self.values[name] = value
 
     def exit_initialization_mode(self):
         v = self.values
         for name in ("setpoint_rate", "torque_limit", "motor_time_constant"):
             if not v[name] > 0:
-                self._fail(f"parameter {name} must be > 0, got {v[name]}")
+                raise FmuError(f"parameter {name} must be > 0, got {v[name]}")
         self.started = True
         self._outputs(0.0)
 
@@ -104,9 +106,9 @@ class RotorsimDrive(Fmi2Slave):
 
     def do_step(self, current_time, step_size):
         if not self.started:
-            self._fail("doStep before exitInitializationMode")
+            raise FmuError("doStep before exitInitializationMode")
         if not (step_size > 0 and math.isfinite(step_size)):
-            self._fail(f"communication step size must be positive and finite, got {step_size}")
+            raise FmuError(f"communication step size must be positive and finite, got {step_size}")
         v = self.values
         self._outputs(current_time)
         e = v["speed_error"]
@@ -134,6 +136,7 @@ class RotorsimDrive(Fmi2Slave):
         from xml.etree.ElementTree import Element, SubElement
 
         root = super().to_xml(model_options or {})
+        root.set("generationTool", "rotorsim (rotorsim FMI 2.0 backend; pythonfmu model description)")
         units = Element("UnitDefinitions")
         for name, (exps, displays) in UNITS.items():
             u = SubElement(units, "Unit", {"name": name})
