@@ -173,8 +173,7 @@ def fmu_settings(scenario: Scenario, drive: str | None = None) -> FmuSettings:
                 torque0 = inertia * (final - speed0) / stop
             elif final > 0:  # constant speed: the run's end speed, in its steady state
                 speed0, initial = final, "steady"
-        if drive == "kinematic":
-            accel0 = 0.0
+        accel0 = 0.0  # kinematic: held with a held speed it would be a saw-tooth; torque: not an input
     if f["initial_rpm"] is not None:
         speed0 = f["initial_rpm"] * RPM
     loads = tuple(f[k] if f[k] is not None else v for k, v in zip(("load_torque", "load_viscous", "load_quadratic"), loads))
@@ -306,7 +305,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(["fmu", *(sys.argv[1:] if argv is None else argv)])
     try:
         args.func(args)
-    except (ScenarioError, ValueError, OSError, RuntimeError) as exc:
+    except (ScenarioError, ValueError, OSError) as exc:
         print(f"rotorsim: error: {exc}", file=sys.stderr)
         return 2
     return 0

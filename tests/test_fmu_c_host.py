@@ -194,7 +194,7 @@ def test_backend_matches_the_fmi2_headers(tmp_path):
 
 @pytest.mark.parametrize("python", [sys.executable, str(PY313)], ids=["py311", "py313"])
 def test_backend_uses_only_the_stable_abi(tmp_path, python):
-    """The Python functions the backend resolves are in the limited API of 3.11 and of 3.13, with its prototypes.
+    """The Python functions the backend resolves are in the limited API (as of 3.8) of 3.11 and 3.13, with its prototypes.
 
     Deprecation warnings are allowed: Py_SetPythonHome (optional in the backend) is
     deprecated since 3.11 and has no stable-ABI replacement.
@@ -206,7 +206,7 @@ def test_backend_uses_only_the_stable_abi(tmp_path, python):
     ).stdout.strip()
     if not (Path(include) / "Python.h").is_file():
         pytest.skip(f"no Python.h for {python}")
-    flags = ("-DROTORSIM_FMI2_ABI_PROBE", "-DPy_LIMITED_API=0x030B0000", "-Wno-deprecated-declarations", f"-I{include}")
+    flags = ("-DROTORSIM_FMI2_ABI_PROBE", "-DPy_LIMITED_API=0x03080000", "-Wno-deprecated-declarations", f"-I{include}")
     run = _compile(tmp_path, *flags)
     assert run.returncode == 0, run.stderr
 

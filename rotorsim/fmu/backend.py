@@ -57,8 +57,8 @@ CAPABILITIES = {
 }
 
 
-class BackendError(RuntimeError):
-    """The backend binary cannot be built or does not match its source."""
+class BackendError(OSError):
+    """The backend binary cannot be built or does not match its source (an OSError: the CLI reports it in one line)."""
 
 
 def source_sha256() -> str:
@@ -84,7 +84,10 @@ def compile_backend(output: Path, cc: str | None = None, extra: tuple[str, ...] 
     output.parent.mkdir(parents=True, exist_ok=True)
     cmd = [*shlex.split(cc), *CFLAGS, *extra, f'-DROTORSIM_FMI2_SOURCE_SHA256="{source_sha256()}"']
     cmd += ["-o", str(output), SOURCE.name, "-lpthread"]
-    run = subprocess.run(cmd, cwd=HERE, capture_output=True, text=True)
+    try:
+        run = subprocess.run(cmd, cwd=HERE, capture_output=True, text=True)
+    except OSError as exc:
+        raise BackendError(f"cannot run the C compiler {cc!r} to compile the FMU backend: {exc.strerror or exc}") from None
     if run.returncode != 0:
         raise BackendError(f"compiling the FMU backend failed ({' '.join(cmd)}):\n{run.stderr.strip()}")
     return output

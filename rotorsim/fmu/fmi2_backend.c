@@ -119,7 +119,6 @@ typedef int PyGILState_STATE; /* an enum of two values in Python.h: int-sized */
     X(PyThreadState*, PyEval_SaveThread, (void))                                    \
     X(PyGILState_STATE, PyGILState_Ensure, (void))                                  \
     X(void, PyGILState_Release, (PyGILState_STATE))                                 \
-    X(PyObject*, PyErr_Occurred, (void))                                            \
     X(void, PyErr_Fetch, (PyObject**, PyObject**, PyObject**))                      \
     X(void, PyErr_NormalizeException, (PyObject**, PyObject**, PyObject**))         \
     X(void, PyErr_Clear, (void))                                                    \
@@ -547,9 +546,12 @@ static char* resource_path(const char* uri, char* err, size_t errlen) {
 }
 
 /* Run fmi2_loader.py from the resources in a fresh namespace (it is never put in
- * sys.modules, so that FMUs built by different rotorsim versions do not share it). */
+ * sys.modules, so that FMUs built by different rotorsim versions do not share it).  The
+ * bootstrap's describe() reports a failure to read the loader; the loader replaces it. */
 static const char BOOTSTRAP[] =
     "__name__ = 'rotorsim_fmi2_loader'\n"
+    "def describe(call, exc, tb=None):\n"
+    "    return ('%s: %s: %s' % (call.decode(), type(exc).__name__, exc)).encode('utf-8', 'replace')\n"
     "import os as _os\n"
     "__file__ = _os.path.join(_os.fsdecode(_resources), 'fmi2_loader.py')\n"
     "with open(__file__, 'rb') as _f:\n"
@@ -574,7 +576,12 @@ static PyObject* run_loader(Instance* in, const char* resources) {
         result = py.PyObject_CallObject(exec, make_args(2, bytes_of(BOOTSTRAP, sizeof BOOTSTRAP - 1), ns, NULL));
     }
     if (!result) {
-        queue_exception(in, "fmi2Instantiate (reading fmi2_loader.py)");
+        PyObject* describe = py.PyDict_GetItemString(ns, "describe"); /* borrowed: the bootstrap's */
+        if (describe) py.Py_IncRef(describe);
+        in->describe = describe;
+        queue_exception(in, "fmi2Instantiate (running fmi2_loader.py)");
+        py.Py_DecRef(in->describe);
+        in->describe = NULL;
         py.Py_DecRef(ns);
         return NULL;
     }
