@@ -129,12 +129,16 @@ ERRORS = {
 
 @pytest.mark.parametrize("python", PYTHONS)
 def test_fmpy_errors_are_fmi2Error_with_one_message(rotor_fmu, tmp_path, python):
+    """Each refused call: fmi2Error, one message, the same instance then takes the corrected call.
+
+    A FIFO without writer would block exitInitializationMode and /dev/zero would be read
+    until memory runs out: the host's timeout (run_host) fails the test if either happens.
+    """
     r = run_host("fmpy_errors.py", rotor_fmu, tmp_path, python=python)
     for case, text in ERRORS.items():
         got = r[case]
         assert got["status"] == 3, (case, got)  # fmi2Error, not fmi2Fatal
         assert len(got["errors"]) == 1 and text in got["errors"][0], (case, got["errors"])
-        assert got["seconds"] < 30, (case, got["seconds"])  # refused at once, not after reading a device or a FIFO
         if "retry" in got:
             assert got["retry"] == "ok", (case, got["retry"])  # the same instance takes the corrected call
     assert r["after"] > 0  # the importer lives on and runs a new instance

@@ -11,7 +11,6 @@ import json
 import math
 import os
 import sys
-import time
 
 from fmpy.fmi1 import FMICallException
 from fmpy_tools import MESSAGES, Slave
@@ -25,7 +24,7 @@ def case(name, setup, action, retry=None):
     s = Slave(path, name)
     setup(s)
     MESSAGES.clear()
-    status, raised, t0 = 0, None, time.perf_counter()
+    status, raised = 0, None
     try:
         action(s)
     except FMICallException as exc:
@@ -33,7 +32,6 @@ def case(name, setup, action, retry=None):
     out = {
         "status": status,
         "raised": raised,
-        "seconds": time.perf_counter() - t0,
         "errors": [m[2] for m in MESSAGES if m[1] >= 3],
     }
     if retry is not None:
