@@ -92,6 +92,7 @@ class RotorsimRotor(Fmi2Slave):
         self.drive = spec["drive"]
         self.phase = "instantiated"
         self.start_time = 0.0
+        self.now = 0.0  # the stepper's time (its outputs' "t"), from the start time
         self.stepper = None
         self.spec_variables = {v.name: v for v in variables(spec)}
         self.values: dict[str, object] = {}
@@ -208,6 +209,7 @@ class RotorsimRotor(Fmi2Slave):
     def _publish(self):
         o = self.stepper.outputs()
         v = self.values
+        self.now = o["t"]
         for k, node in enumerate(o["nodes"]):
             v[f"node{node}.y"], v[f"node{node}.z"] = float(o["y"][k]), float(o["z"][k])
         for k, node in enumerate(o["bearing_nodes"]):
@@ -220,7 +222,7 @@ class RotorsimRotor(Fmi2Slave):
         if not (step_size > 0 and math.isfinite(step_size)):
             raise FmuError(f"communication step size must be a positive finite number of seconds, got {step_size}")
         st, v = self.stepper, self.values
-        now = self.start_time + st.t
+        now = self.start_time + self.now
         if not abs(current_time - now) <= 1e-9 * max(1.0, abs(now)):
             raise FmuError(f"doStep at t = {current_time!r} s, but this instance is at t = {now!r} s (restore a state first)")
         for node in self.interface["force_nodes"]:
@@ -259,6 +261,8 @@ class RotorsimRotor(Fmi2Slave):
                 raise FmuError(f"the serialised FMU state does not fit this instance: {exc}") from None
         self.values.update(state["values"])
         self.phase, self.start_time = state["phase"], state["start_time"]
+        if self.stepper is not None:
+            self._publish()  # the restored time; the outputs are the saved ones again
 
     @staticmethod
     def _fmu_state_to_bytes(state) -> bytes:
