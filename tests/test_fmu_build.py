@@ -68,20 +68,25 @@ def test_defaults_without_fmu_or_simulation_tables():
 
 
 def test_default_experiment_start_values_of_a_speed_ramp():
-    """The demo's 0 -> 8000 rpm ramp in 1 s: no saw-tooth (a held acceleration with a held speed).
+    """The demo's ramp (0 -> 5500 rpm at 1500 rpm/s): no saw-tooth (a held acceleration with a held speed).
 
     Kinematic: constant speed at the ramp's end speed, from its steady state.  Torque: the
-    torque Ip (Ω(T) − Ω(0)) / T that reaches the same end speed at T.
+    torque Ip (Ω(T) − Ω(0)) / T that reaches the same end speed at the stop time T.
     """
     from rotorsim.assembly import assemble
+    from rotorsim.scenario import run_settings
 
     sc = load(DEMO)
+    rs = run_settings(sc)
+    end_speed = rs.kinematics.state(rs.duration)[0]
+    assert end_speed > 0 and rs.kinematics.state(0.0)[0] == 0.0  # the demo is a ramp from rest
     kin = fmu_settings(sc)
     assert kin.drive == "kinematic"
-    assert (kin.initial_speed, kin.acceleration, kin.initial) == (pytest.approx(8000 * RPM), 0.0, "steady")
+    assert (kin.initial_speed, kin.acceleration, kin.initial) == (pytest.approx(end_speed), 0.0, "steady")
     tq = fmu_settings(sc, "torque")
     ip = assemble(sc.rotor).polar_inertia
-    assert tq.drive_torque == pytest.approx(ip * 8000 * RPM / 1.0, rel=1e-12)
+    assert tq.stop_time == pytest.approx(rs.duration)
+    assert tq.drive_torque == pytest.approx(ip * end_speed / rs.duration, rel=1e-12)
     assert (tq.initial_speed, tq.load_torque, tq.load_viscous, tq.load_quadratic) == (0.0, 0.0, 0.0, 0.0)
 
 
@@ -207,14 +212,20 @@ def test_one_module_name_per_build(tmp_path):
 
 
 def test_demo_default_experiments_are_runs_of_the_scenario(tmp_path):
-    """`fmpy simulate` of the demo scenario's FMUs: constant 8000 rpm (kinematic), a 0 -> 8000 rpm run-up (torque)."""
+    """`fmpy simulate` of the demo scenario's FMUs (the first second of each): constant at the
+    ramp's end speed (kinematic), a run-up from rest reaching it at the stop time (torque)."""
+    from rotorsim.scenario import run_settings
+
+    rs = run_settings(load(DEMO))
+    end_speed, stop = rs.kinematics.state(rs.duration)[0], rs.duration
     kin = build(tmp_path, DEMO, name="Kinematic.fmu")
     tq = build(tmp_path, DEMO, name="Torque.fmu", drive="torque")
     r = run_host("fmpy_plain.py", kin, 1.0)
-    assert r["t_end"] == pytest.approx(1.0) and r["spin_speed"] == pytest.approx(8000 * RPM, rel=1e-12)
+    assert r["t_end"] == pytest.approx(1.0) and r["spin_speed"] == pytest.approx(end_speed, rel=1e-12)
     r = run_host("fmpy_plain.py", tq, 1.0)
     assert r["t_end"] == pytest.approx(1.0)
-    assert r["spin_speed"] == pytest.approx(8000 * RPM, rel=1e-9)  # Ω(T) = T_drive T / Ip, the closed form
+    # Ω(t) = T_drive t / Ip with T_drive = Ip Ω(T) / T: the closed form of a start-up without load
+    assert r["spin_speed"] == pytest.approx(end_speed * 1.0 / stop, rel=1e-9)
 
 
 def test_shipped_backend_binary_is_built_from_the_shipped_source():

@@ -61,8 +61,8 @@ _spec.loader.exec_module(crash_writer)
 
 #: Faults injected by the deterministic tests below, and MCAP files read back after a fault
 #: (docs/reliability.md; the hypothesis tests add their example counts).
-DETERMINISTIC_FAULTS = 29
-RECOVERED_FILES = 22
+DETERMINISTIC_FAULTS = 30
+RECOVERED_FILES = 23
 
 # A constant-speed run of the general rotor with unbalance and gravity, reduced model: about
 # 4 s of simulated time per second on the test machine, 5 kB per simulated ms in the log.
@@ -669,6 +669,27 @@ def check_damaged(data: bytes, reference, how) -> None:
     np.testing.assert_array_equal(reference.t[index], result.t)
     np.testing.assert_array_equal(reference.stationary.y[index], result.stationary.y)
     np.testing.assert_array_equal(reference.bearing_fz[index], result.bearing_fz)
+
+
+def test_damaged_bearing_list_alone_falls_back_to_the_first_message(cli_log):
+    """Found by the hypothesis test below: a flipped byte that spoils only the bearing-node
+    list of the run and channel metadata (their node lists intact) left the reader with one
+    half of the layout and a TypeError. Both halves now come from one place."""
+    damaged = bytearray(cli_log.data)
+    key = b"bearing_nodes"
+    at = 0
+    while (at := damaged.find(key, at)) >= 0:
+        value = at + len(key) + 4  # the 4-byte length of the value follows the key
+        assert damaged[value : value + 1] == b"["
+        damaged[value] = ord("{")  # no longer a JSON list
+        at = value
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "damaged.mcap")
+        Path(path).write_bytes(bytes(damaged))
+        run = mcaplog.read_run(path)
+    assert "recorded nodes taken from the first message (run metadata lost)" in run.problems
+    assert run.result.samples == cli_log.reference.samples
+    np.testing.assert_array_equal(run.result.bearing_fz, cli_log.reference.bearing_fz)
 
 
 @settings(

@@ -271,12 +271,13 @@ def _assemble(scan: Contents, path: str) -> ReplayedRun:
 
     nodes = bearing_nodes = None
     for source in (metadata, scan.channels.get(channel_id).metadata if channel_id in scan.channels else {}):
-        try:
-            nodes = tuple(json.loads(source["nodes"]))
-            bearing_nodes = tuple(json.loads(source["bearing_nodes"]))
-            break
+        try:  # both lists or neither: a damaged entry must not leave one half set
+            found = tuple(int(n) for n in json.loads(source["nodes"]))
+            found_bearings = tuple(int(n) for n in json.loads(source["bearing_nodes"]))
         except (KeyError, ValueError, TypeError):
             continue
+        nodes, bearing_nodes = found, found_bearings
+        break
     items = scan.messages.get(channel_id, [])
     if nodes is None:
         if items:
