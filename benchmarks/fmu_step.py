@@ -62,6 +62,7 @@ def direct(system, sc, modes, drive, profile, steps, method="exact"):
 
 
 def via_fmu(fmu_path, unzipped, md, modes, drive, profile, steps):
+    """Steps of the FMU built for ``drive`` (the drive is chosen at build time, rotorsim.fmuspec)."""
     from fmpy.fmi2 import FMU2Slave
 
     vr = {v.name: v.valueReference for v in md.modelVariables}
@@ -70,8 +71,10 @@ def via_fmu(fmu_path, unzipped, md, modes, drive, profile, steps):
     s.instantiate()
     s.setupExperiment(startTime=0.0)
     s.setInteger([vr["modes"]], [modes])
-    s.setString([vr["drive"]], [drive])
-    s.setReal([vr["initial_speed"], vr["speed"]], [100.0, 200.0])
+    if drive == "torque":
+        s.setReal([vr["initial_speed"], vr["load_viscous"]], [100.0, 1.0])
+    else:
+        s.setReal([vr["speed"]], [200.0])
     s.enterInitializationMode()
     s.exitInitializationMode()
     t = 0.0
@@ -107,10 +110,13 @@ def main(argv=None) -> int:
     system = assemble(sc.rotor)
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
-        fmu = build_fmu(SCENARIO, Path(tmp) / "Rotor.fmu")
-        md, unzipped = read_model_description(fmu), extract(fmu)
+        fmus = {}
+        for drive in sorted({d for d, _ in DRIVES.values()}):
+            fmu = build_fmu(SCENARIO, Path(tmp) / f"Rotor_{drive}.fmu", drive=drive)
+            fmus[drive] = fmu, read_model_description(fmu), extract(fmu)
         for modes in (6, 0):
             for name, (drive, profile) in DRIVES.items():
+                fmu, md, unzipped = fmus[drive]
                 steps = args.steps if modes else max(200, args.steps // 4)
                 d = statistics.median(direct(system, sc, modes, drive, profile, steps) for _ in range(args.repeats))
                 f = statistics.median(via_fmu(fmu, unzipped, md, modes, drive, profile, steps) for _ in range(args.repeats))
