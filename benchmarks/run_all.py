@@ -394,6 +394,11 @@ def render(meta):
         "`scaling.json`, `runup.json` / `runup.md`. The equivalence of the fast (sparse) paths with the dense ones is "
         "pinned by `tests/test_perf_equivalence.py`."
     )
+    w("")
+    w(
+        "The standalone FMU (the rotor compiled to C) against the pythonfmu FMU, `simulate()` and the matvec floor: "
+        "[standalone_results.md](standalone_results.md) (`python benchmarks/standalone_fmu.py`, its own run)."
+    )
     (HERE / "RESULTS.md").write_text("\n".join(L) + "\n")
 
 

@@ -4,7 +4,7 @@
  *
  * usage:
  *   standalone_host run    FMU_DIR STEPS STEP_S [name=value ...]   outputs after each step, one line each
- *   standalone_host time   FMU_DIR STEPS STEP_S REPEATS [name=value ...]   median wall time per step (ns)
+ *   standalone_host time   FMU_DIR STEPS STEP_S REPEATS [name=value ...]   median CPU time per step (ns)
  *   standalone_host cycles FMU_DIR CYCLES STEPS [name=value ...]    instantiate / steps / free, CYCLES times
  *
  * name=value sets a variable before initialisation (Real, Integer, Boolean as 0/1, String);
@@ -174,9 +174,9 @@ static fmi2Component start(api* a, const char* dir, int argc, char** argv, doubl
     return c;
 }
 
-static double now(void) {
+static double now(void) { /* CPU time of this process: the cost, whatever else the machine runs */
     struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
     return t.tv_sec + 1e-9 * t.tv_nsec;
 }
 
@@ -263,7 +263,16 @@ int main(int argc, char** argv) {
             a.terminate(c);
             a.free_instance(c);
         }
-        printf("%.17g\n", values[0]);
+        /* peak resident memory: flat if nothing leaks across cycles */
+        long hwm = -1;
+        FILE* st = fopen("/proc/self/status", "r");
+        if (st) {
+            char line[256];
+            while (fgets(line, sizeof line, st))
+                if (!strncmp(line, "VmHWM:", 6)) hwm = atol(line + 6);
+            fclose(st);
+        }
+        printf("%.17g %ld\n", values[0], hwm);
     } else {
         fprintf(stderr, "host: unknown mode %s\n", mode);
         return 2;

@@ -97,6 +97,7 @@ struct rs_engine {
     long next_gen;
     /* state */
     double t, speed, angle, accel, drive_torque;
+    double trig_angle, trig_cos, trig_sin; /* cos and sin of trig_angle (the outputs' angle is the next step's) */
     double *x, *forces;
     long checked;
     int table_valid;
@@ -461,6 +462,11 @@ void rs_engine_free(rs_engine* e) {
 
 static coords* cur(rs_engine* e) { return &e->cbuf[e->cur]; }
 
+static void trig(rs_engine* e, double angle, double* c, double* s) {
+    if (angle != e->trig_angle) e->trig_angle = angle, e->trig_cos = cos(angle), e->trig_sin = sin(angle);
+    *c = e->trig_cos, *s = e->trig_sin;
+}
+
 /* Coordinates at basis speed W: the current ones, the spare if it matches, or rebuilt in the spare. */
 static int use_coords(rs_engine* e, double speed, char* msg, size_t msglen) {
     if (!e->reduced) return 0;
@@ -494,6 +500,7 @@ int rs_engine_reset(rs_engine* e, double speed, double drive, int initial, char*
     int n = e->n, nd = e->nd;
     size_t nn = (size_t)n * n;
     e->t = 0.0, e->speed = speed, e->angle = 0.0;
+    e->trig_angle = 0.0, e->trig_cos = 1.0, e->trig_sin = 0.0;
     if (m->drive == 1) {
         e->drive_torque = drive;
         e->accel = spin_torque(e, speed) / m->polar_inertia;
@@ -786,7 +793,8 @@ int rs_engine_step(rs_engine* e, double h, double speed, double acceleration, do
         e->gc[2 + 2 * f] = fy, e->gc[3 + 2 * f] = fz;
         e->gs[2 + 2 * f] = fz, e->gs[3 + 2 * f] = -fy;
     }
-    const double c0 = cos(e->angle), s0 = sin(e->angle);
+    double c0, s0;
+    trig(e, e->angle, &c0, &s0);
     memcpy(e->w, e->x, sizeof(double) * 2 * n);
     e->w[2 * n] = 1.0;
     for (int k = 0; k < mr; k++) {
@@ -863,7 +871,9 @@ void rs_engine_outputs(rs_engine* e, double* y, double* z, double* fy, double* f
     const rs_model* m = e->m;
     coords* c = cur(e);
     int n = e->n, ns = e->ns, nb = e->nb, nrows = e->nrows;
-    const double ct = cos(e->angle), st = sin(e->angle), W = e->speed, ub = e->s.unbalance;
+    double ct, st;
+    trig(e, e->angle, &ct, &st);
+    const double W = e->speed, ub = e->s.unbalance;
     rs_matvec(nrows, n, c->Pq, e->x, e->qrow);
     if (e->reduced) {
         const double gy = e->s.gravity_y, gz = e->s.gravity_z;

@@ -33,6 +33,7 @@ typedef struct {
     rs_engine* engine;
     double *forces, *y, *z, *fy, *fz; /* engine inputs and outputs */
     double spin[3];
+    int vr_speed, vr_accel, vr_torque, *vr_force; /* value references by role (-1: none) */
     char msg[600];
 } instance;
 
@@ -125,11 +126,10 @@ static void publish(instance* c) {
 }
 
 static void read_forces(instance* c) {
-    for (int f = 0; f < MODEL->n_force; f++) {
-        c->forces[2 * f] = real_of(c, RS_FORCE_Y, f, 0.0);
-        c->forces[2 * f + 1] = real_of(c, RS_FORCE_Z, f, 0.0);
-    }
+    for (int f = 0; f < 2 * MODEL->n_force; f++) c->forces[f] = c->vr_force[f] < 0 ? 0.0 : c->reals[c->vr_force[f]];
 }
+
+static double input(const instance* c, int vr) { return vr < 0 ? 0.0 : c->reals[vr]; }
 
 /* ------------------------------------------------------------------------------------------ */
 const char* fmi2GetTypesPlatform(void) { return "default"; }
@@ -176,6 +176,13 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         return NULL;
     }
     c->y = c->forces + 2 * nf, c->z = c->y + ns, c->fy = c->z + ns, c->fz = c->fy + nb;
+    c->vr_force = (int*)calloc(2 * nf + 1, sizeof(int));
+    if (!c->vr_force) {
+        fmi2FreeInstance(c);
+        return NULL;
+    }
+    for (int f = 0; f < nf; f++) c->vr_force[2 * f] = find_role(RS_FORCE_Y, f), c->vr_force[2 * f + 1] = find_role(RS_FORCE_Z, f);
+    c->vr_speed = find_role(RS_SPEED, 0), c->vr_accel = find_role(RS_ACCELERATION, 0), c->vr_torque = find_role(RS_DRIVE_TORQUE, 0);
     start_values(c);
     c->phase = PH_INSTANTIATED;
     return c;
@@ -191,6 +198,7 @@ void fmi2FreeInstance(fmi2Component comp) {
     free(c->reals);
     free(c->ints);
     free(c->forces);
+    free(c->vr_force);
     free(c->name);
     free(c);
 }
@@ -425,8 +433,7 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint, fm
     if (!(fabs(currentCommunicationPoint - now) <= 1e-9 * fmax(1.0, fabs(now))))
         FAIL(c, "doStep at t = %.17g s, but this instance is at t = %.17g s (restore a state first)", currentCommunicationPoint, now);
     read_forces(c);
-    double speed = real_of(c, RS_SPEED, 0, 0.0), accel = real_of(c, RS_ACCELERATION, 0, 0.0);
-    double torque = real_of(c, RS_DRIVE_TORQUE, 0, 0.0);
+    double speed = input(c, c->vr_speed), accel = input(c, c->vr_accel), torque = input(c, c->vr_torque);
     if (rs_engine_step(c->engine, communicationStepSize, speed, accel, torque, c->forces, c->msg, sizeof c->msg))
         FAIL(c, "doStep: %s", c->msg);
     publish(c);
