@@ -153,6 +153,13 @@ def via_simulate(modes, params, ramp, h, steps, repeats, drive) -> float:
     return statistics.median(times)
 
 
+def _children_cpu() -> float:
+    import resource
+
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
 def build_pythonfmu(tmp: Path, drive: str) -> Path:
     from rotorsim.fmubuild import build_fmu
 
@@ -177,9 +184,9 @@ def main() -> None:
         host, floor = compile_tools(tmp)
         fmus, unz, py = {}, {}, {}
         for drive in ("kinematic", "torque"):
-            t0 = time.process_time()
+            t0 = time.process_time() + _children_cpu()
             fmus[drive] = build_standalone_fmu(SCENARIO, tmp / f"SA_{drive}.fmu", drive=drive)
-            build_s = time.process_time() - t0
+            build_s = time.process_time() + _children_cpu() - t0  # the compiler runs in a child process
             unz[drive] = tmp / f"SA_{drive}"
             with zipfile.ZipFile(fmus[drive]) as z:
                 z.extractall(unz[drive])
@@ -223,7 +230,10 @@ def write(rows, args, load_start, load_end, build_s) -> None:
         return "–" if x is None else f"{1e6 * x:.2f}"
 
     def rtf(h, x):
-        return "–" if x is None else f"{h / x:,.0f}×"
+        if x is None:
+            return "–"
+        r = h / x
+        return f"{r:,.0f}×" if r >= 10 else f"{r:.2g}×"
 
     lines = [
         "# Standalone FMU: real-time factors, side by side (one run)",
@@ -232,7 +242,8 @@ def write(rows, args, load_start, load_end, build_s) -> None:
         f"{os.cpu_count()} cores shared with other work, load average {load_start[0]:.1f} at the start and {load_end[0]:.1f} at the end "
         f"(a load above the core count slows every column alike: compare ratios). Python {platform.python_version()}, "
         f"gcc -O3; the general rotor (Table 3, 32 DOFs), gravity on, one force input; medians of the CPU time per step "
-        f"(setReal of the inputs, doStep, getReal of the 12 outputs). Build of one standalone FMU: {build_s:.1f} s.",
+        f"(setReal of the inputs, doStep, getReal of the 12 outputs). Build of one standalone FMU: {build_s:.1f} s of CPU "
+        "(Python and the C compiler).",
         "",
         "| model | step | drive | standalone, C host: µs (RTF) | standalone, FMPy: µs (RTF) | pythonfmu FMU, FMPy: µs (RTF) | simulate(): µs per sample (RTF) | matvec floor: µs | standalone C / floor |",
         "| --- | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: |",

@@ -106,7 +106,8 @@ def test_fresh_venv_without_rotorsim_runs_the_newcomer_fmu(tmp_path):
         "print(json.dumps({n: r[n].tolist() for n in r.dtype.names}))\n"
     )
     clean = {k: v for k, v in os.environ.items() if not k.startswith("PYTHON")}
-    run = subprocess.run([str(py), "-c", code, str(fmu)], capture_output=True, text=True, env=clean, timeout=600)
+    # -I and another folder: not even the source tree in the working directory is importable
+    run = subprocess.run([str(py), "-I", "-c", code, str(fmu)], capture_output=True, text=True, env=clean, cwd=tmp_path, timeout=600)
     assert run.returncode == 0, run.stderr[-3000:]
     got = json.loads(run.stdout.strip().splitlines()[-1])
     ref = reference(RUNUP, duration=0.3, modes=6, solver=SolverSettings(rtol=1e-10))

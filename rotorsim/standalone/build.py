@@ -290,9 +290,11 @@ def compile_binary(sources: Path, out: Path, command: list[str], extra: tuple[st
     if not any(a.endswith("windows-gnu") for a in extra):
         args.append("-lm")
     try:
-        run = subprocess.run(args, capture_output=True, text=True, timeout=600)
+        run = subprocess.run(args, capture_output=True, text=True, timeout=1800)
     except OSError as exc:
         raise BuildError(f"cannot run the C compiler {command[0]!r}: {exc}") from exc
+    except subprocess.TimeoutExpired as exc:
+        raise BuildError(f"the C compiler {' '.join(command)} did not finish within {exc.timeout:.0f} s") from exc
     if run.returncode != 0:
         raise BuildError(f"compiling the FMU failed ({' '.join(command)}):\n{run.stderr[-4000:]}")
 

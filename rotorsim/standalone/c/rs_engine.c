@@ -74,6 +74,7 @@ typedef struct {
     double* Br;                               /* n x mr: Mi L_Y, Mi L_Z, Mi P[f_Y], Mi P[f_Z] ... */
     double* Pq;                               /* nrows x n: rows of q for the outputs */
     double* res;                              /* nrows x nl: static correction (reduced only) */
+    double *PqT, *resT;                       /* the same, column-major (for the vectorised kernel) */
     double ws;                                /* velocity scale of the balanced exponentials */
 } coords;
 
@@ -126,7 +127,7 @@ static void say(char* msg, size_t len, const char* text) {
 
 static int alloc_coords(coords* c, int nd, int n, int mr, int nrows, int nl, int reduced) {
     size_t nn = (size_t)n * n;
-    size_t total = 13 * nn + 6 * (size_t)n + (size_t)n * mr + (size_t)nrows * n;
+    size_t total = 13 * nn + 6 * (size_t)n + (size_t)n * mr + 2 * (size_t)nrows * n + (size_t)nrows * nl;
     if (reduced) total += (size_t)nd * n + (size_t)nrows * nl;
     double* p = (double*)calloc(total, sizeof(double));
     if (!p) return 1;
@@ -152,6 +153,8 @@ static int alloc_coords(coords* c, int nd, int n, int mr, int nrows, int nl, int
     c->MV = p, p += n;
     c->Br = p, p += (size_t)n * mr;
     c->Pq = p, p += (size_t)nrows * n;
+    c->PqT = p, p += (size_t)nrows * n;
+    c->resT = p, p += (size_t)nrows * nl;
     if (reduced) {
         c->P = p, p += (size_t)nd * n;
         c->res = p, p += (size_t)nrows * nl;
@@ -353,6 +356,11 @@ static int build_coords(rs_engine* e, coords* c, double speed, char* msg, size_t
                 c->res[(size_t)row * nl + j] = L[(size_t)dof * nl + j] - s;
             }
         }
+    }
+    for (int row = 0; row < nrows; row++) {
+        for (int k = 0; k < n; k++) c->PqT[(size_t)k * nrows + row] = c->Pq[(size_t)row * n + k];
+        if (e->reduced)
+            for (int k = 0; k < nl; k++) c->resT[(size_t)k * nrows + row] = c->res[(size_t)row * nl + k];
     }
     double wmax = 1.0;
     for (int i = 0; i < n; i++) {
@@ -874,7 +882,7 @@ void rs_engine_outputs(rs_engine* e, double* y, double* z, double* fy, double* f
     double ct, st;
     trig(e, e->angle, &ct, &st);
     const double W = e->speed, ub = e->s.unbalance;
-    rs_matvec(nrows, n, c->Pq, e->x, e->qrow);
+    rs_matvec_cols(nrows, n, c->PqT, e->x, e->qrow);
     if (e->reduced) {
         const double gy = e->s.gravity_y, gz = e->s.gravity_z;
         e->coef[0] = ub * W * W, e->coef[1] = ub * e->accel;
@@ -884,13 +892,16 @@ void rs_engine_outputs(rs_engine* e, double* y, double* z, double* fy, double* f
             e->coef[4 + 2 * f] = ct * fY + st * fZ;
             e->coef[5 + 2 * f] = -st * fY + ct * fZ;
         }
-        for (int r = 0; r < nrows; r++) {
-            double s = 0.0;
-            for (int k = 0; k < e->nl; k++) s += c->res[(size_t)r * e->nl + k] * e->coef[k];
-            e->qrow[r] += s;
-        }
+        rs_matvec_cols_add(nrows, e->nl, c->resT, e->coef, e->qrow);
     }
-    rs_matvec(2 * nb, n, c->Pq + (size_t)2 * ns * n, e->x + n, e->vrow);
+    /* bearing rows of the velocities: the last 2 nb rows of PqT, column by column */
+    for (int j = 0; j < 2 * nb; j++) e->vrow[j] = 0.0;
+    for (int k = 0; k < n; k++) {
+        const double xv = e->x[n + k];
+        if (xv == 0.0) continue;
+        const double* col = c->PqT + (size_t)k * nrows + 2 * ns;
+        for (int j = 0; j < 2 * nb; j++) e->vrow[j] += col[j] * xv;
+    }
     for (int k = 0; k < ns; k++) {
         double Y = e->qrow[k], Z = e->qrow[ns + k];
         y[k] = ct * Y - st * Z;
