@@ -102,7 +102,7 @@ def test_fresh_venv_without_rotorsim_runs_the_newcomer_fmu(tmp_path):
         "rpm = np.pi / 30\n"
         "ramp = np.array([(0.0, 0.0, 10000 * rpm), (2.0, 20000 * rpm, 10000 * rpm)],\n"
         "                dtype=[('time', float), ('speed', float), ('acceleration', float)])\n"
-        "r = simulate_fmu(sys.argv[1], stop_time=0.3, output_interval=5e-4, input=ramp)\n"
+        "r = simulate_fmu(sys.argv[1], stop_time=0.35, output_interval=5e-4, input=ramp)\n"
         "print(json.dumps({n: r[n].tolist() for n in r.dtype.names}))\n"
     )
     clean = {k: v for k, v in os.environ.items() if not k.startswith("PYTHON")}
@@ -110,7 +110,9 @@ def test_fresh_venv_without_rotorsim_runs_the_newcomer_fmu(tmp_path):
     run = subprocess.run([str(py), "-I", "-c", code, str(fmu)], capture_output=True, text=True, env=clean, cwd=tmp_path, timeout=600)
     assert run.returncode == 0, run.stderr[-3000:]
     got = json.loads(run.stdout.strip().splitlines()[-1])
-    ref = reference(RUNUP, duration=0.3, modes=6, solver=SolverSettings(rtol=1e-10))
+    # 0.35 s, not 0.3: a run of simulate() that ends on a basis check (every 0.1 s) records its last
+    # sample before the refresh that the step-by-step engines make after the step that reaches it
+    ref = reference(RUNUP, duration=0.35, modes=6, solver=SolverSettings(rtol=1e-10))
     assert len(got["time"]) == len(ref.t)
     for name, want in {
         "node1.y": ref.stationary.y[:, 0],

@@ -427,6 +427,7 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint, fm
     if (!c) return fmi2Error;
     if (c->phase != PH_STEPPING)
         FAIL(c, "doStep called in the %s phase; call exitInitializationMode first", PHASE_NAMES[c->phase]);
+    if (!c->engine) FAIL(c, "doStep: the instance has no model (a failed setFMUstate?); reset or restore a state first");
     if (!(communicationStepSize > 0) || !isfinite(communicationStepSize))
         FAIL(c, "communication step size must be a positive finite number of seconds, got %g", communicationStepSize);
     double now = c->start_time + rs_engine_time(c->engine);
