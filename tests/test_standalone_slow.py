@@ -35,7 +35,7 @@ def _build(tmp: Path, scenario: Path, name: str, *extra: str) -> Path:
         capture_output=True,
         text=True,
         env=env(),
-        timeout=300,
+        timeout=3600,  # a first cross-compile builds zig's C library
     )
     assert run.returncode == 0, run.stderr
     return out
@@ -107,7 +107,9 @@ def test_fresh_venv_without_rotorsim_runs_the_newcomer_fmu(tmp_path):
     )
     clean = {k: v for k, v in os.environ.items() if not k.startswith("PYTHON")}
     # -I and another folder: not even the source tree in the working directory is importable
-    run = subprocess.run([str(py), "-I", "-c", code, str(fmu)], capture_output=True, text=True, env=clean, cwd=tmp_path, timeout=600)
+    run = subprocess.run(
+        [str(py), "-I", "-c", code, str(fmu)], capture_output=True, text=True, env=clean, cwd=tmp_path, timeout=600
+    )
     assert run.returncode == 0, run.stderr[-3000:]
     got = json.loads(run.stdout.strip().splitlines()[-1])
     # 0.35 s, not 0.3: a run of simulate() that ends on a basis check (every 0.1 s) records its last
@@ -123,3 +125,34 @@ def test_fresh_venv_without_rotorsim_runs_the_newcomer_fmu(tmp_path):
         "node7.bearing_fz": ref.bearing_fz[:, 1],
     }.items():
         assert relative(np.array(got[name]), want) < 1e-6, name
+
+
+def _pe_exports(path: Path) -> list[str]:
+    """Names in the export table of a PE (Windows) DLL."""
+    import struct
+
+    d = path.read_bytes()
+    pe = struct.unpack_from("<I", d, 0x3C)[0]
+    nsec, opt = struct.unpack_from("<H", d, pe + 6)[0], struct.unpack_from("<H", d, pe + 20)[0]
+    exp_rva = struct.unpack_from("<I", d, pe + 24 + 112)[0]
+    secs = [struct.unpack_from("<8sIIII", d, pe + 24 + opt + 40 * i) for i in range(nsec)]
+
+    def off(rva):
+        return next(rva - va + raw for _, vsize, va, rsize, raw in secs if va <= rva < va + max(vsize, rsize))
+
+    n_names, names_rva = struct.unpack_from("<I", d, off(exp_rva) + 24)[0], struct.unpack_from("<I", d, off(exp_rva) + 32)[0]
+    return [d[off(struct.unpack_from("<I", d, off(names_rva) + 4 * i)[0]) :].split(b"\0")[0].decode() for i in range(n_names)]
+
+
+@pytest.mark.skipif(__import__("importlib").util.find_spec("ziglang") is None, reason="cross-compiling needs the ziglang package")
+def test_cross_compiled_windows_binary_exports_fmi2(tmp_path):
+    """--target windows: a PE32+ DLL in binaries/win64 exporting the FMI 2 functions (built, not run: no Windows here).
+    zig builds its C library on first use, which takes minutes."""
+    fmu = _build(tmp_path, ROOT / "fmu" / "scenarios" / "general_rotor_runup.toml", "Cross.fmu", "--target", "windows")
+    with zipfile.ZipFile(fmu) as z:
+        z.extract("binaries/win64/RotorsimStandalone.dll", tmp_path)
+    dll = tmp_path / "binaries" / "win64" / "RotorsimStandalone.dll"
+    assert dll.read_bytes()[:2] == b"MZ"
+    names = set(_pe_exports(dll))
+    for f in ("fmi2Instantiate", "fmi2DoStep", "fmi2GetFMUstate", "fmi2SerializeFMUstate", "fmi2FreeInstance"):
+        assert f in names
