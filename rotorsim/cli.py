@@ -421,7 +421,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--plot", metavar="OUT.png", help="amplitude vs speed (run-ups) or time traces, plus an orbit")
     s.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     s.set_defaults(func=cmd_replay)
-    add_fmu_command(sub)
+    from .standalone.cli import add_standalone_options
+
+    add_standalone_options(add_fmu_command(sub))  # rotorsim fmu ... --standalone
     return p
 
 

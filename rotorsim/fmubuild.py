@@ -235,11 +235,6 @@ def _build(builder, script: Path, output: Path, files) -> Path:
 
 
 def cmd_fmu(args) -> None:
-    if getattr(args, "standalone", False):
-        from .standalone.cli import build_from_args
-
-        print(f"wrote {build_from_args(args)}")
-        return
     if args.drive_example:
         path = build_drive_fmu(args.output or "Drive.fmu")
     else:
@@ -261,9 +256,6 @@ def add_fmu_command(subparsers) -> argparse.ArgumentParser:
     s.add_argument("scenario", metavar="SCENARIO", nargs="?", help="scenario file (TOML) with an optional [fmu] table")
     s.add_argument("-o", "--output", metavar="FILE.fmu", help="where to write the FMU (default Rotor.fmu, Drive.fmu)")
     s.add_argument("--drive-example", action="store_true", help="build the example drive FMU (fmu/rotorsim_drive.py) instead")
-    from .standalone.cli import add_standalone_options
-
-    add_standalone_options(s)
     s.set_defaults(func=cmd_fmu)
     return s
 

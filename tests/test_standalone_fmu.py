@@ -36,7 +36,7 @@ def build(directory: Path, *args: str, scenario: Path = SCENARIO, name: str = "R
     """`rotorsim fmu SCENARIO --standalone ...` in a subprocess, as a user runs it."""
     out = Path(directory) / name
     run = subprocess.run(
-        [sys.executable, "-m", "rotorsim.fmubuild", str(scenario), "--standalone", *args, "-o", str(out)],
+        [sys.executable, "-m", "rotorsim.cli", "fmu", str(scenario), "--standalone", *args, "-o", str(out)],
         capture_output=True,
         text=True,
         env=env(),

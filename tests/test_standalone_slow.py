@@ -31,7 +31,7 @@ RUNUP = ROOT / "scenarios" / "runup_general_rotor.toml"
 def _build(tmp: Path, scenario: Path, name: str, *extra: str) -> Path:
     out = tmp / name
     run = subprocess.run(
-        [sys.executable, "-m", "rotorsim.fmubuild", str(scenario), "--standalone", *extra, "-o", str(out)],
+        [sys.executable, "-m", "rotorsim.cli", "fmu", str(scenario), "--standalone", *extra, "-o", str(out)],
         capture_output=True,
         text=True,
         env=env(),

@@ -6,7 +6,11 @@ import argparse
 
 
 def add_standalone_options(parser: argparse.ArgumentParser) -> None:
-    """Add ``--standalone [--modes R | --full] [--drive kinematic|torque] [--target T]`` to ``rotorsim fmu``."""
+    """Add ``--standalone [--modes R | --full] [--drive kinematic|torque] [--target T]`` to ``rotorsim fmu``.
+
+    ``parser`` is the ``fmu`` subcommand's parser (:func:`rotorsim.fmubuild.add_fmu_command`);
+    its command runs as before unless ``--standalone`` is given.
+    """
     from .build import CROSS_TARGETS
 
     g = parser.add_argument_group("standalone FMU (compiled C, no Python in the importer: docs/standalone-fmu.md)")
@@ -23,6 +27,14 @@ def add_standalone_options(parser: argparse.ArgumentParser) -> None:
         choices=sorted(CROSS_TARGETS),
         help="also cross-compile for this platform (needs the ziglang package); repeatable",
     )
+    pythonfmu = parser.get_default("func")
+
+    def run(args) -> None:
+        if not args.standalone:
+            return pythonfmu(args)
+        print(f"wrote {build_from_args(args)}")
+
+    parser.set_defaults(func=run)
 
 
 def build_from_args(args) -> str:
