@@ -733,7 +733,10 @@ def build_parser() -> argparse.ArgumentParser:
     _force(s)
     _window(s)
     s.set_defaults(func=cmd_replay)
+    from .standalone.cli import add_standalone_options
+
     s = add_fmu_command(sub)
+    add_standalone_options(s)  # rotorsim fmu ... --standalone
     if not any("--force" in a.option_strings for a in s._actions):
         _force(s)
     # -- design studies: sweep, sweep-plot (handlers in rotorsim/sweep/cli.py) --
