@@ -6,6 +6,7 @@ finite-element nodes, then q_z = (Z_1, B_1, Z_2, B_2, ...).
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 
 import numpy as np
@@ -60,8 +61,13 @@ def _check(rotor: Rotor) -> None:
                 raise ModelError(f"{what}: {name} = {value!r}; every coefficient must be finite")
 
 
-def assemble(rotor: Rotor) -> System:
-    """Assemble M, C, G, K, D, N, H of Eq. (25) and the load vectors of a rotor."""
+def assemble(rotor: Rotor, bearing_speed: float | None = None) -> System:
+    """Assemble M, C, G, K, D, N, H of Eq. (25) and the load vectors of a rotor.
+
+    Bearings tabulated against speed enter C, K, D at ``bearing_speed`` (rad/s; default the
+    start of the latest-starting table), each clipped to its table: analyses at a speed
+    Ω take :meth:`System.at_speed`.
+    """
     _check(rotor)
     options = rotor.options
     fe_elements, station_fe_node = [], [0]
@@ -106,14 +112,16 @@ def assemble(rotor: Rotor) -> System:
         L_Y[idx] += ly
         L_Z[idx] += lz
 
+    tables = [b for b in rotor.bearings if b.is_speed_dependent]
+    if tables and bearing_speed is None:
+        bearing_speed = max(b.speeds[0] for b in tables)
+    elif not tables:
+        bearing_speed = None
     bearing_dofs, bearing_dev = [], []
     for bearing in rotor.bearings:
         idx = node_dofs(station_fe_node[bearing.node - 1], n_fe)[[0, 2]]
         ix = np.ix_(idx, idx)
-        K_iso, C_iso, K_dev, C_dev = split_isotropic(bearing)
-        # Eq. (24) on the isotropic part; the rest is periodic in θ and left to the simulator.
-        iso = Bearing.isotropic(bearing.node, K_iso[0, 0], C_iso[0, 0], K_iso[0, 1], C_iso[0, 1])
-        Cb, Kb, Db = rotating_coefficients(iso)
+        Cb, Kb, Db, K_dev, C_dev = bearing_blocks(bearing, bearing_speed)
         C[ix] += Cb
         K[ix] += Kb
         D[ix] += Db
@@ -143,9 +151,58 @@ def assemble(rotor: Rotor) -> System:
         bearing_deviatoric=tuple(bearing_dev),
         polar_inertia=float(np.sum(_polar(rotor))),
         rotor=rotor,
+        bearing_speed=None if bearing_speed is None else float(bearing_speed),
     )
     _warn_if_ill_conditioned(system)
     return system
+
+
+def _table_speed(bearing: Bearing, speed: float | None) -> float | None:
+    """The speed a bearing's table is evaluated at for the assembled matrices: ``speed`` clipped to it."""
+    if not bearing.is_speed_dependent:
+        return None
+    return min(max(speed, bearing.speeds[0]), bearing.speeds[-1])
+
+
+def bearing_blocks(bearing: Bearing, speed: float | None):
+    """(C^b, K^b, D^b, K_dev, C_dev) of a bearing for the assembled matrices at ``speed`` (rad/s).
+
+    Eq. (24) on the isotropic part of the stationary coefficients (rotating-frame C, K, D);
+    the deviatoric rest (stationary frame) is periodic with 2θ in R and is kept apart.
+    """
+    K_iso, C_iso, K_dev, C_dev = split_isotropic(bearing, _table_speed(bearing, speed))
+    iso = Bearing.isotropic(bearing.node, K_iso[0, 0], C_iso[0, 0], K_iso[0, 1], C_iso[0, 1])
+    Cb, Kb, Db = rotating_coefficients(iso)
+    return Cb, Kb, Db, K_dev, C_dev
+
+
+def with_bearings_at(system: System, speed: float) -> System:
+    """The system with its speed-dependent bearings re-evaluated at spin speed Ω (rad/s).
+
+    Only the bearing blocks change (projected on the basis of a reduced system); the
+    bearings' tables apply at Ω without clipping (their ``extrapolation`` decides outside).
+    """
+    if system.bearing_speed is None:
+        return system
+    C, K, D = (np.array(A, dtype=float, copy=True) for A in (system.C, system.K, system.D))
+    P = system.basis
+    dev = []
+    for bearing, dofs, old_dev in zip(system.bearings, system.bearing_dofs, system.bearing_deviatoric):
+        if not bearing.is_speed_dependent:
+            dev.append(old_dev)
+            continue
+        old = bearing_blocks(bearing, system.bearing_speed)
+        K_iso, C_iso, K_dev, C_dev = split_isotropic(bearing, speed)
+        iso = Bearing.isotropic(bearing.node, K_iso[0, 0], C_iso[0, 0], K_iso[0, 1], C_iso[0, 1])
+        new = rotating_coefficients(iso)
+        for A, a_old, a_new in zip((C, K, D), old[:3], new):
+            delta = a_new - a_old
+            if P is None:
+                A[np.ix_(dofs, dofs)] += delta
+            else:
+                A += P[dofs].T @ delta @ P[dofs]
+        dev.append((K_dev, C_dev))
+    return dataclasses.replace(system, C=C, K=K, D=D, bearing_deviatoric=tuple(dev), bearing_speed=float(speed))
 
 
 def rigid_body_modes(system: System) -> np.ndarray:
@@ -174,7 +231,7 @@ def free_rigid_body_modes(system: System) -> np.ndarray:
     G = np.zeros((4, 4))
     for bearing, dofs in zip(system.bearings, system.bearing_dofs):
         Rb = R[dofs]  # rows (Y, Z) at the bearing
-        G += Rb.T @ np.diag([abs(bearing.kyy), abs(bearing.kzz)]) @ Rb
+        G += Rb.T @ np.diag([np.max(np.abs(bearing.kyy)), np.max(np.abs(bearing.kzz))]) @ Rb
     lam, vec = np.linalg.eigh(G)
     free = lam <= 1e-12 * max(lam[-1], 0.0)
     return R @ vec[:, free]

@@ -163,6 +163,13 @@ class Disk:
     eccentricity: tuple[float, float] = (0.0, 0.0)
 
 
+#: Names of a bearing's coefficients, stiffness (N/m) then damping (N s/m), stationary frame.
+BEARING_COEFFICIENTS = ("kyy", "kyz", "kzy", "kzz", "cyy", "cyz", "czy", "czz")
+#: What a speed-dependent bearing does outside its table: refuse, hold the end values, or
+#: extend the end segments linearly.
+BEARING_EXTRAPOLATION = ("error", "hold", "linear")
+
+
 @dataclass(frozen=True)
 class Bearing:
     """A linear bearing at a node, coefficients in the stationary frame.
@@ -172,34 +179,98 @@ class Bearing:
     (kyy = kzz, kzy = −kyz, the same for c) gives the constant rotating-frame
     coefficients of Eq. (24); any other makes them periodic in the spin angle.
 
+    Coefficients are constant, or tabulated against the spin speed: with ``speeds``
+    (rad/s, strictly increasing) each coefficient is a tuple of as many values (or one
+    number, the same at every speed), interpolated linearly in between
+    (:func:`rotorsim.elements.bearing.stationary_coefficients`).
+
     Parameters
     ----------
     node : int
         1-based node number.
-    kyy, kyz, kzy, kzz : float
+    kyy, kyz, kzy, kzz : float or tuple of float
         Stiffness coefficients (N/m).
-    cyy, cyz, czy, czz : float
+    cyy, cyz, czy, czz : float or tuple of float
         Damping coefficients (N s/m).
+    speeds : tuple of float
+        Spin speeds Ω of the table (rad/s); empty for constant coefficients.
+    extrapolation : {"error", "hold", "linear"}
+        Outside the table's speeds: a ValueError naming the bearing and the range
+        (default), the end values held, or the end segments extended linearly.
     """
 
     node: int
-    kyy: float
-    kzz: float
-    kyz: float = 0.0
-    kzy: float = 0.0
-    cyy: float = 0.0
-    czz: float = 0.0
-    cyz: float = 0.0
-    czy: float = 0.0
+    kyy: float | tuple[float, ...]
+    kzz: float | tuple[float, ...]
+    kyz: float | tuple[float, ...] = 0.0
+    kzy: float | tuple[float, ...] = 0.0
+    cyy: float | tuple[float, ...] = 0.0
+    czz: float | tuple[float, ...] = 0.0
+    cyz: float | tuple[float, ...] = 0.0
+    czy: float | tuple[float, ...] = 0.0
+    speeds: tuple[float, ...] = ()
+    extrapolation: str = "error"
+
+    def __post_init__(self):
+        where = f"bearing at node {self.node}"
+        if self.extrapolation not in BEARING_EXTRAPOLATION:
+            raise ModelError(
+                f"{where}: extrapolation must be one of {', '.join(BEARING_EXTRAPOLATION)}, got {self.extrapolation!r}"
+            )
+        speeds = tuple(float(s) for s in self.speeds)
+        object.__setattr__(self, "speeds", speeds)
+        if not speeds:
+            for name in BEARING_COEFFICIENTS:
+                if isinstance(getattr(self, name), (tuple, list)):
+                    raise ModelError(f"{where}: {name} is a table but the bearing has no speeds; give speeds (rad/s) too")
+            return
+        if any(b <= a for a, b in zip(speeds, speeds[1:])):
+            raise ModelError(f"{where}: speeds must increase strictly, got {list(speeds)}")
+        for name in BEARING_COEFFICIENTS:
+            value = getattr(self, name)
+            values = tuple(float(v) for v in value) if isinstance(value, (tuple, list)) else (float(value),) * len(speeds)
+            if len(values) != len(speeds):
+                raise ModelError(f"{where}: {name} has {len(values)} values for {len(speeds)} speeds; give one per speed")
+            object.__setattr__(self, name, values)
 
     @classmethod
-    def isotropic(cls, node: int, k: float, c: float = 0.0, k_yz: float = 0.0, c_yz: float = 0.0) -> Bearing:
-        """Isotropic bearing of Eq. (24): k = kyy = kzz, k_yz = −k_zy, c and c_yz alike."""
-        return cls(node=node, kyy=k, kzz=k, kyz=k_yz, kzy=-k_yz, cyy=c, czz=c, cyz=c_yz, czy=-c_yz)
+    def isotropic(cls, node: int, k, c=0.0, k_yz=0.0, c_yz=0.0, speeds=(), extrapolation="error") -> Bearing:
+        """Isotropic bearing of Eq. (24): k = kyy = kzz, k_yz = −k_zy, c and c_yz alike (numbers or tables)."""
+
+        def minus(x):
+            return tuple(-v for v in x) if isinstance(x, (tuple, list)) else -x
+
+        return cls(
+            node=node, kyy=k, kzz=k, kyz=k_yz, kzy=minus(k_yz), cyy=c, czz=c, cyz=c_yz, czy=minus(c_yz),
+            speeds=tuple(speeds), extrapolation=extrapolation,
+        )  # fmt: skip
+
+    @property
+    def is_speed_dependent(self) -> bool:
+        """True if the coefficients are tabulated against the spin speed."""
+        return bool(self.speeds)
 
     @property
     def is_isotropic(self) -> bool:
-        return self.kyy == self.kzz and self.kzy == -self.kyz and self.cyy == self.czz and self.czy == -self.cyz
+        """True if isotropic at every speed (linear interpolation keeps the form between points)."""
+        return self.kyy == self.kzz and self.kzy == _negated(self.kyz) and self.cyy == self.czz and self.czy == _negated(self.cyz)
+
+    @property
+    def has_cross_coupling(self) -> bool:
+        """True if any cross-coupled coefficient (kyz, kzy, cyz, czy) is non-zero at some speed."""
+        return any(any(_values(getattr(self, n))) for n in ("kyz", "kzy", "cyz", "czy"))
+
+    def largest_coefficient(self) -> float:
+        """The largest magnitude among the coefficients over the table (N/m or N s/m)."""
+        return max(abs(v) for n in BEARING_COEFFICIENTS for v in _values(getattr(self, n)))
+
+
+def _values(x) -> tuple[float, ...]:
+    return x if isinstance(x, tuple) else (x,)
+
+
+def _negated(x):
+    return tuple(-v for v in x) if isinstance(x, tuple) else -x
 
 
 @dataclass(frozen=True)

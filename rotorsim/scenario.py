@@ -427,7 +427,7 @@ def _check_matrices(rd: _Reader, rotor: Rotor, element_keys: list[str]) -> None:
                      for e, k in zip(rotor.elements, element_keys)]  # fmt: skip
             sizes += [(max(d.mass, d.Ix, d.Iy, d.Iz, abs(d.Iyz), *(f64(d.mass) * abs(x) for x in d.eccentricity)), f"disks[{i}]")
                       for i, d in enumerate(rotor.disks, start=1)]  # fmt: skip
-            sizes += [(max(abs(v) for v in (b.kyy, b.kzz, b.kyz, b.kzy, b.cyy, b.czz, b.cyz, b.czy)), f"bearings[{i}]")
+            sizes += [(b.largest_coefficient(), f"bearings[{i}]")
                       for i, b in enumerate(rotor.bearings, start=1)]  # fmt: skip
             return max(sizes, key=lambda sk: sk[0] if sk[0] == sk[0] else np.inf)[1]
 

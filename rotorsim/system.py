@@ -44,6 +44,10 @@ class System:
     basis : ndarray or None
         For a reduced system (Eqs. 33-34), the transformation φ with q = φ ξ; the
         matrices then act on ξ.
+    bearing_speed : float or None
+        Spin speed Ω (rad/s) at which bearings tabulated against speed are evaluated in
+        C, K, D and ``bearing_deviatoric`` (each clipped to its own table); None when every
+        bearing is constant.  Analyses at a speed use :meth:`at_speed`.
     """
 
     M: np.ndarray
@@ -67,6 +71,15 @@ class System:
     polar_inertia: float
     rotor: Rotor
     basis: np.ndarray | None = None
+    bearing_speed: float | None = None
+
+    def at_speed(self, speed: float) -> System:
+        """This system with its speed-dependent bearings evaluated at Ω (rad/s); itself if none are."""
+        if self.bearing_speed is None or speed == self.bearing_speed:
+            return self
+        from .assembly import with_bearings_at
+
+        return with_bearings_at(self, speed)
 
     @property
     def has_loss(self) -> bool:
@@ -93,8 +106,8 @@ class System:
         if bad:
             raise ValueError(
                 f"{analysis} needs isotropic bearings (kyy = kzz, kzy = -kyz, same for c): the bearings at "
-                f"nodes {bad} are anisotropic, which makes the rotating-frame coefficients periodic. Use the "
-                "time-domain simulator (rotorsim simulate) for this rotor."
+                f"nodes {bad} are anisotropic, which makes the rotating-frame coefficients periodic. The "
+                "analyses of rotorsim.analysis.method (and the CLI) pick the stationary-frame or Floquet formulation."
             )
 
     def damping(self, speed: float) -> np.ndarray:

@@ -71,4 +71,48 @@ def jeffcott(
     return assemble(rotor), (series(k_y), series(k_z))
 
 
-__all__ = ["RPM", "STEEL", "jeffcott", "np"]
+__all__ = [
+    "RPM",
+    "STEEL",
+    "jeffcott",
+    "np",
+    "round_rotor_on",
+    "small_asymmetric_rotor",
+    "ANISOTROPIC_BEARINGS",
+    "TABLE3_ANISOTROPIC",
+]
+
+
+def round_rotor_on(bearings, eccentricity=(1e-5, 2e-6)):
+    """An axisymmetric rotor (four round elements, one disk at node 3) on the given bearings (nodes 1 and 5)."""
+    els = tuple(ShaftElement.round(length, 0.05, STEEL) for length in (0.3, 0.4, 0.4, 0.3))
+    disks = (Disk(3, 50.0, 0.8, 0.45, 0.45, eccentricity=eccentricity),)
+    return Rotor(els, disks, tuple(bearings))
+
+
+#: Anisotropic, cross-coupled bearings for the stationary-frame checks (stationary coefficients).
+ANISOTROPIC_BEARINGS = (
+    Bearing(1, kyy=2e7, kzz=5e7, kyz=3e6, kzy=-1e6, cyy=1e3, czz=3e3, cyz=200.0, czy=-500.0),
+    Bearing(5, kyy=4e7, kzz=3e7, cyy=2e3, czz=1e3),
+)
+
+
+def small_asymmetric_rotor(bearings=None, eccentricity=(2e-5, 0.0)):
+    """Two asymmetric elements (Iy = 0.8 I, Iz = 1.2 I of a 20 mm radius), a 15 kg disk at node 2,
+    anisotropic damped bearings at nodes 1 and 3: periodic coefficients in either frame, and a
+    highest whirl speed (~1e5 rpm) low enough for time-domain checks of the full model."""
+    r = 0.02
+    inertia = math.pi * r**4 / 4
+    el = ShaftElement(0.5, math.pi * r**2, 0.8 * inertia, 1.2 * inertia, STEEL, 0.85)
+    disk = Disk(2, 15.0, 0.06, 0.035, 0.035, eccentricity=eccentricity)
+    if bearings is None:
+        bearings = (Bearing(1, kyy=4e6, kzz=8e6, cyy=300.0, czz=500.0), Bearing(3, kyy=5e6, kzz=7e6, cyy=400.0, czz=300.0))
+    return Rotor((el, el), (disk,), tuple(bearings))
+
+
+#: Anisotropic bearings on the Table 3 rotor (nodes 2 and 7): the paper's 0.33e8 N/m, 0.18e4 N s/m
+#: in one direction, stiffer and differently damped in the other.
+TABLE3_ANISOTROPIC = (
+    Bearing(2, kyy=0.33e8, kzz=0.5e8, cyy=1800.0, czz=2500.0),
+    Bearing(7, kyy=0.25e8, kzz=0.4e8, cyy=1800.0, czz=1200.0),
+)

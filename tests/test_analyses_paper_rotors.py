@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from rotorsim.analysis.critical import critical_speeds
-from rotorsim.analysis.forced import response_sweep
+from rotorsim.analysis.forced import response_sweep, unbalance_response
 from rotorsim.analysis.modal import campbell, undamped_whirl, whirl
 from rotorsim.analysis.stability import growth_rate, stability_map
 from rotorsim.assembly import assemble
@@ -77,13 +77,16 @@ def test_printed_hysteresis_is_unphysical_below_critical(uniform_scenario):
     assert 0.0 < modes.log_decrements[0] < np.pi * 0.02 * 1.01
 
 
-def test_anisotropic_bearing_is_refused_by_constant_coefficient_analyses(uniform_scenario):
+def test_anisotropic_bearing_is_refused_by_rotating_frame_analyses(uniform_scenario):
+    """The rotating-frame LTI functions (Eqs. 26-29, 36) refuse anisotropic bearings; the dispatching
+    analyses (growth_rate, critical_speeds) take the Floquet formulation instead (tests/test_floquet*.py)."""
     rotor = uniform_scenario.rotor
     bearings = (Bearing(1, kyy=2e7, kzz=3e7), rotor.bearings[1])
     system = assemble(dataclasses.replace(rotor, bearings=bearings))
-    for call in (lambda: whirl(system, 100.0), lambda: critical_speeds(system), lambda: growth_rate(system, 1.0)):
+    for call in (lambda: whirl(system, 100.0), lambda: unbalance_response(system, 100.0)):
         with pytest.raises(ValueError, match="anisotropic"):
             call()
+    assert np.isfinite(growth_rate(system, 100.0))
 
 
 def test_shear_off_and_rotary_off_change_frequencies_in_the_expected_sense(general_scenario):

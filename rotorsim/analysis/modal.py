@@ -120,6 +120,7 @@ def whirl(system: System, speed: float, *, min_ratio: float = 1e-9, include_real
     critical speeds, overdamped motion) are not whirl modes and are dropped unless
     ``include_real``; see :func:`rotorsim.analysis.stability.growth_rate` for stability.
     """
+    system = system.at_speed(speed)
     system.require_isotropic("whirl speed analysis")
     lam, q = state_eigenvalues(system, speed)
     return _modes(system, speed, lam, q, min_ratio, include_real)
@@ -184,6 +185,7 @@ def lowest_modes(
     the real axis (|λ| beyond that radius) are therefore not among its real roots
     (``include_real``), unlike the dense path.
     """
+    system = system.at_speed(speed)
     system.require_isotropic("whirl speed analysis")
     count = int(count)
     if count < 1:
@@ -288,7 +290,11 @@ def campbell(system: System, speeds: np.ndarray, n_modes: int = 8) -> dict:
     backward whirl), ``rotating_rad_s`` (ω_r), ``log_decrements`` (rotating frame,
     −2πδ/ω_r), and ``speed_rad_s``.
     """
+    from .method import ROTATING_LTI, campbell_sorted, formulation
+
     speeds = np.asarray(speeds, dtype=float)
+    if formulation(system) != ROTATING_LTI:
+        return campbell_sorted(system, speeds, n_modes)
     rot = np.full((len(speeds), n_modes), np.nan)
     stat = np.full_like(rot, np.nan)
     logd = np.full_like(rot, np.nan)
@@ -341,7 +347,16 @@ def campbell(system: System, speeds: np.ndarray, n_modes: int = 8) -> dict:
         modes, m, fp, sp, fm, sm = candidates(speeds[0])
         record(0, modes, *match(*first, fp, sp, fm, sm), fp, sp, fm, sm)
         # Keep the column order of the tracked branches.
-    return {"speed_rad_s": speeds, "rotating_rad_s": rot, "stationary_rad_s": stat, "log_decrements": logd}
+    return {
+        "speed_rad_s": speeds,
+        "rotating_rad_s": rot,
+        "stationary_rad_s": stat,
+        "log_decrements": logd,
+        "method": ROTATING_LTI,
+        "convergence": None,
+        "tracking": "mode shapes (MAC) followed from speed to speed",
+        "log_decrement_frame": "rotating",
+    }
 
 
 def undamped_whirl(system: System, whirl_ratio: float) -> np.ndarray:
@@ -358,8 +373,9 @@ def undamped_whirl(system: System, whirl_ratio: float) -> np.ndarray:
     B = s**2 * system.M - 1j * s * system.G + system.N
     mu = scipy.linalg.eigvals(system.K, B)
     mu = mu[np.isfinite(mu)]
-    scale = np.abs(mu).max() if mu.size else 1.0
-    mu = mu[(np.abs(mu.imag) <= 1e-8 * scale) & (mu.real > 0)].real
+    # Real roots only, each judged against its own size: complex pairs (cross-coupled bearings,
+    # circulatory stiffness) are no undamped whirl at ratio σ, however small they are.
+    mu = mu[(np.abs(mu.imag) <= 1e-7 * np.abs(mu)) & (mu.real > 0)].real
     return np.sort(np.sqrt(mu))
 
 

@@ -1,24 +1,73 @@
-"""Linear bearings (Sec. 2.3, Eq. 24)."""
+"""Linear bearings (Sec. 2.3, Eq. 24), constant or tabulated against the spin speed."""
 
 from __future__ import annotations
 
+import bisect
+
 import numpy as np
 
-from ..model import Bearing
+from ..model import BEARING_COEFFICIENTS, Bearing
 
 #: Generator of the frame rotation: d/dt R(θ) = Ω R(θ) J on (Y, Z).
 J2 = np.array([[0.0, -1.0], [1.0, 0.0]])
 
 
-def stationary_coefficients(bearing: Bearing) -> tuple[np.ndarray, np.ndarray]:
-    """Stationary-frame stiffness K_s (N/m) and damping C_s (N s/m) on (y, z)."""
-    K = np.array([[bearing.kyy, bearing.kyz], [bearing.kzy, bearing.kzz]])
-    C = np.array([[bearing.cyy, bearing.cyz], [bearing.czy, bearing.czz]])
+def _interpolation(bearing: Bearing, speed: float) -> tuple[int, float]:
+    """Segment i and weight w of ``speed`` in the bearing's table: value = (1 − w) v_i + w v_(i+1)."""
+    speeds = bearing.speeds
+    if len(speeds) == 1:
+        return 0, 0.0
+    low, high = speeds[0], speeds[-1]
+    if not low <= speed <= high:
+        if bearing.extrapolation == "error":
+            rpm = 30.0 / np.pi
+            raise ValueError(
+                f"bearing at node {bearing.node}: spin speed {speed * rpm:.6g} rpm is outside its table "
+                f"({low * rpm:.6g} .. {high * rpm:.6g} rpm); extend the table or set extrapolation = 'hold' or 'linear'"
+            )
+        if bearing.extrapolation == "hold":
+            return (0, 0.0) if speed < low else (len(speeds) - 2, 1.0)
+        i = 0 if speed < low else len(speeds) - 2  # "linear": the end segment extended
+    else:
+        i = min(bisect.bisect_right(speeds, speed) - 1, len(speeds) - 2)
+    return i, (speed - speeds[i]) / (speeds[i + 1] - speeds[i])
+
+
+def coefficients_at(bearing: Bearing, speed: float | None = None) -> dict[str, float]:
+    """The eight coefficients (kyy … czz) at spin speed Ω (rad/s), interpolated linearly in a table."""
+    if not bearing.is_speed_dependent:
+        return {name: float(getattr(bearing, name)) for name in BEARING_COEFFICIENTS}
+    if speed is None:
+        raise ValueError(f"bearing at node {bearing.node} depends on the spin speed: give the speed to evaluate it at")
+    i, w = _interpolation(bearing, float(speed))
+    out = {}
+    for name in BEARING_COEFFICIENTS:
+        v = getattr(bearing, name)
+        out[name] = v[i] if w == 0.0 else (1.0 - w) * v[i] + w * v[i + 1]
+    return out
+
+
+def frozen(bearing: Bearing, speed: float | None = None) -> Bearing:
+    """The constant bearing with the coefficients of ``bearing`` at spin speed Ω (rad/s)."""
+    if not bearing.is_speed_dependent:
+        return bearing
+    return Bearing(node=bearing.node, **coefficients_at(bearing, speed))
+
+
+def stationary_coefficients(bearing: Bearing, speed: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Stationary-frame stiffness K_s (N/m) and damping C_s (N s/m) on (y, z) at spin speed Ω (rad/s).
+
+    ``speed`` may be omitted for a bearing with constant coefficients; a tabulated one is
+    interpolated linearly at Ω (outside its table as its ``extrapolation`` says).
+    """
+    c = coefficients_at(bearing, speed)
+    K = np.array([[c["kyy"], c["kyz"]], [c["kzy"], c["kzz"]]])
+    C = np.array([[c["cyy"], c["cyz"]], [c["czy"], c["czz"]]])
     return K, C
 
 
-def rotating_coefficients(bearing: Bearing) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """C^b, K^b, D^b of Eq. (24) for an isotropic bearing, on (Y, Z) of the rotating frame.
+def rotating_coefficients(bearing: Bearing, speed: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """C^b, K^b, D^b of Eq. (24) for an isotropic bearing at spin speed Ω, on (Y, Z) of the rotating frame.
 
     Notes
     -----
@@ -29,22 +78,43 @@ def rotating_coefficients(bearing: Bearing) -> tuple[np.ndarray, np.ndarray, np.
     coefficients are periodic in θ.
     """
     if not bearing.is_isotropic:
+        c = coefficients_at(bearing, speed) if (speed is not None or not bearing.is_speed_dependent) else None
+        shown = ", ".join(f"{k}={c[k]:g}" for k in ("kyy", "kzz", "kyz", "kzy", "cyy", "czz")) if c else "tabulated against speed"
         raise ValueError(
-            f"bearing at node {bearing.node} is anisotropic (kyy={bearing.kyy:g}, kzz={bearing.kzz:g}, "
-            f"kyz={bearing.kyz:g}, kzy={bearing.kzy:g}, cyy={bearing.cyy:g}, czz={bearing.czz:g}): its "
-            "rotating-frame coefficients are periodic, so constant-coefficient analyses do not apply"
+            f"bearing at node {bearing.node} is anisotropic ({shown}): its rotating-frame coefficients are "
+            "periodic, so constant-coefficient analyses do not apply"
         )
-    K, C = stationary_coefficients(bearing)
+    K, C = stationary_coefficients(bearing, speed)
     return C, K, C @ J2
 
 
-def split_isotropic(bearing: Bearing) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Split K_s and C_s into isotropic parts (commuting with rotations) and the rest.
+def split_isotropic(bearing: Bearing, speed: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Split K_s and C_s at spin speed Ω into isotropic parts (commuting with rotations) and the rest.
 
     Returns (K_iso, C_iso, K_dev, C_dev); K_iso = ½(K + Jᵀ K J), which keeps the
-    form [[a, b], [−b, a]].  The deviatoric part is periodic with 2θ in R.
+    form [[a, b], [−b, a]].  The deviatoric part anticommutes with J, so in R it is
+    periodic with 2θ (:func:`deviatoric_in_rotating_frame`).
     """
-    K, C = stationary_coefficients(bearing)
+    K, C = stationary_coefficients(bearing, speed)
     K_iso = 0.5 * (K + J2.T @ K @ J2)
     C_iso = 0.5 * (C + J2.T @ C @ J2)
     return K_iso, C_iso, K - K_iso, C - C_iso
+
+
+def deviatoric_in_rotating_frame(K_dev: np.ndarray, C_dev: np.ndarray, theta, speed: float) -> tuple[np.ndarray, np.ndarray]:
+    """Rotating-frame stiffness and damping (2 × 2, or (…, 2, 2) for an array of θ) of a bearing's
+    deviatoric part at spin angle θ and speed Ω: the force on (Y, Z) is −K_R q − C_R q̇.
+
+    Notes
+    -----
+    Not in the paper (Eq. 24 is isotropic).  With q_s = R(θ) q and q̇_s = R(θ)(q̇ + Ω J q),
+    the force −Rᵀ(K_dev q_s + C_dev q̇_s) gives C_R = Rᵀ C_dev R and
+    K_R = Rᵀ K_dev R + Ω Rᵀ C_dev R J; for a deviatoric part Rᵀ X R = X R(2θ), periodic
+    with half a revolution.
+    """
+    theta = np.asarray(theta, dtype=float)
+    c, s = np.cos(theta), np.sin(theta)
+    R = np.stack([np.stack([c, -s], axis=-1), np.stack([s, c], axis=-1)], axis=-2)
+    Rt = np.swapaxes(R, -1, -2)
+    C_R = Rt @ C_dev @ R
+    return Rt @ K_dev @ R + speed * (C_R @ J2), C_R
