@@ -190,7 +190,15 @@ def stationary_model(system: System, speed: float) -> PeriodicModel:
         lu = scipy.linalg.lu_factor(M_s)
         return _first_order(scipy.linalg.lu_solve(lu, C_s), scipy.linalg.lu_solve(lu, K_s))
 
-    return PeriodicModel(float(speed), "stationary", n, h, state)
+    # T X Tᵀ = ½(X − 𝒥X𝒥) + ½(X + 𝒥X𝒥) cos 2θ + ½(𝒥X − X𝒥) sin 2θ, and M_s⁻¹ = T M⁻¹ Tᵀ, so A(θ) is
+    # exactly A_0 + B_c cos 2θ + B_s sin 2θ: three evaluations give it (checked at a fourth angle).
+    a0, a90, a45 = state(0.0), state(0.5 * math.pi), state(0.25 * math.pi)
+    A0, Bc = 0.5 * (a0 + a90), 0.5 * (a0 - a90)
+    Bs = a45 - A0
+    check = state(math.pi / 8) - (A0 + math.cos(math.pi / 4) * Bc + math.sin(math.pi / 4) * Bs)
+    if np.max(np.abs(check)) > 1e-9 * np.max(np.abs(a0)):
+        raise RuntimeError("stationary-frame coefficients are not of the form A_0 + B_c cos 2θ + B_s sin 2θ")
+    return PeriodicModel(float(speed), "stationary", n, h, state, (A0, Bc, Bs))
 
 
 # --------------------------------------------------------------------------------------
@@ -433,10 +441,26 @@ def _hill_eigen(model: PeriodicModel, N: int, coeffs: dict[int, np.ndarray]):
             cols = slice((s + N) * size, (s + N + 1) * size)
             H[rows, cols] = block - (1j * r * wp * np.eye(size) if r == s else 0.0)
     lam, vec = scipy.linalg.eig(H)
-    # Each exponent appears once per harmonic shift; keep the 2n whose eigenvectors weigh most
-    # on the central block (Lazarus & Thomas 2010).
+    # Each exponent appears once per harmonic shift λ + jkω_p (the same multiplier e^{λT}); keep the
+    # 2n whose eigenvectors weigh most on the central block (Lazarus & Thomas 2010), skipping a
+    # candidate that is a shifted copy (same multiplier, Im λ apart by a non-zero multiple of ω_p)
+    # of one already kept: near the truncation edges the weights alone can pick a copy twice.
     central = np.sum(np.abs(vec[N * size : (N + 1) * size]) ** 2, axis=0) / np.sum(np.abs(vec) ** 2, axis=0)
-    keep = np.argsort(-central, kind="stable")[:size]
+    T = math.pi / model.speed
+    mu = np.exp(lam * T)
+    keep: list[int] = []
+    for i in np.argsort(-central, kind="stable"):
+        copy = False
+        for j in keep:
+            k = (lam[i].imag - lam[j].imag) / wp
+            if abs(mu[i] - mu[j]) <= 1e-8 * max(abs(mu[j]), 1e-300) and round(k) != 0 and abs(k - round(k)) < 1e-6:
+                copy = True
+                break
+        if not copy:
+            keep.append(int(i))
+        if len(keep) == size:
+            break
+    keep = np.array(keep)
     return lam[keep], vec[N * size : (N + 1) * size, keep], vec[:, keep]
 
 
@@ -451,7 +475,7 @@ def hill(model: PeriodicModel, *, tol: float = 1e-9, harmonics: int | None = Non
     previous = None
     N = max(1, harmonics - 1) if harmonics is not None else 1
     while True:
-        lam, v0, _ = _hill_eigen(model, N, coeffs)
+        lam, v0, full = _hill_eigen(model, N, coeffs)
         mu = np.exp(lam * T)
         if previous is not None:
             change = float(np.max(np.abs(mu - previous[_match(mu, previous)])))
@@ -459,7 +483,6 @@ def hill(model: PeriodicModel, *, tol: float = 1e-9, harmonics: int | None = Non
                 break
         previous, N = mu, N + 1
     # x(0) = Σ_r c_r: the eigenvector of Φ(T) is the sum of the harmonic blocks.
-    _, _, full = _hill_eigen(model, N, coeffs)
     size = 2 * model.n
     x0 = full.reshape(2 * N + 1, size, -1).sum(axis=0)
     x0 = x0 / np.linalg.norm(x0, axis=0)
@@ -505,15 +528,15 @@ class FloquetModes:
             return np.where(w > 0, -2.0 * np.pi * self.growth_rate / np.where(w > 0, w, 1.0), np.inf)
 
 
-def _periodic_parts(result: FloquetResult, picks: np.ndarray, samples: int) -> tuple[np.ndarray, float]:
-    """q-part of p(t) = e^{−λt} x(t) of the picked Floquet vectors at ``samples`` points of [0, T).
+def _periodic_parts(result: FloquetResult, picks: np.ndarray, samples: int, lam: np.ndarray) -> tuple[np.ndarray, float]:
+    """q-part of p(t) = e^{−λt} x(t) of the picked Floquet vectors at ``samples`` points of [0, T), for the
+    exponents ``lam`` (one of the λ + j2kΩ of each).
 
     Returns (p of shape (samples, n, picks), sample spacing in s).
     """
     model = result.model
     T = model.period
     n = model.n
-    lam = result.exponents[picks]
     X = result.vectors[:, picks]
     if result.propagators is not None:
         m = len(result.propagators)
@@ -553,7 +576,18 @@ def floquet_modes(result: FloquetResult, *, samples: int = 64) -> FloquetModes:
     # One per real motion: Im μ > 0, or μ real (the conjugate of a complex μ describes the same motion).
     tol = 1e-12 * np.maximum(np.abs(mu), 1e-300)
     picks = np.nonzero((mu.imag > tol) | (np.abs(mu.imag) <= tol))[0]
-    p, _ = _periodic_parts(result, picks, samples)
+    # The base harmonic: each Floquet vector is closest (MAC) to a mode of the averaged system
+    # A_0 = mean of A(θ); its frequency fixes k in λ + j2kΩ, so that the sampled p(t) carries
+    # harmonics near 0 and a stiff high mode does not alias among the few samples per period.
+    A0 = model.harmonic[0] if model.harmonic is not None else model.states(np.pi * np.arange(8) / 8).mean(axis=0)
+    lam0, V0 = scipy.linalg.eig(A0)
+    X = result.vectors[:, picks]
+    overlap = np.abs(V0.conj().T @ X) ** 2 / np.outer(np.sum(np.abs(V0) ** 2, axis=0), np.sum(np.abs(X) ** 2, axis=0))
+    nearest = lam0[np.argmax(overlap, axis=0)]
+    lam = result.exponents[picks]
+    shift = np.round((nearest.imag - lam.imag) / (2.0 * speed))
+    base = lam + 2j * speed * shift
+    p, _ = _periodic_parts(result, picks, samples, base)
     m = p.shape[0]
     c = np.fft.fft(p, axis=0) / m  # c[r] <-> e^{j r (2π/(m dt)) t} = e^{j r 2Ω t} (period T = m dt)
     r = np.fft.fftfreq(m, d=1.0 / m)  # integer harmonic numbers
@@ -561,7 +595,7 @@ def floquet_modes(result: FloquetResult, *, samples: int = 64) -> FloquetModes:
     Yc, Zc = c[:, 0:h:2, :], c[:, h::2, :]  # translations, (m, nodes, picks)
     plus = np.sum(np.abs(Yc + 1j * Zc) ** 2, axis=1)  # (m, picks)
     minus = np.sum(np.abs(Yc - 1j * Zc) ** 2, axis=1)
-    nu = result.exponents[picks].imag[None, :] + 2.0 * speed * r[:, None]  # (m, picks), in the model's frame
+    nu = base.imag[None, :] + 2.0 * speed * r[:, None]  # (m, picks), in the model's frame
     total = np.sum(plus + minus, axis=0)
     total = np.where(total > 0, total, 1.0)
     if model.frame == "rotating":
