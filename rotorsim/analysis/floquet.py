@@ -529,14 +529,12 @@ class FloquetModes:
 
 
 def _periodic_parts(result: FloquetResult, picks: np.ndarray, samples: int, lam: np.ndarray) -> tuple[np.ndarray, float]:
-    """q-part of p(t) = e^{−λt} x(t) of the picked Floquet vectors at ``samples`` points of [0, T), for the
-    exponents ``lam`` (one of the λ + j2kΩ of each).
+    """p(t) = e^{−λt} x(t) (states {q̇, q}) of the picked Floquet vectors at ``samples`` points of [0, T).
 
-    Returns (p of shape (samples, n, picks), sample spacing in s).
+    Returns (p of shape (samples, 2n, picks), sample spacing in s).
     """
     model = result.model
     T = model.period
-    n = model.n
     X = result.vectors[:, picks]
     if result.propagators is not None:
         m = len(result.propagators)
@@ -554,7 +552,7 @@ def _periodic_parts(result: FloquetResult, picks: np.ndarray, samples: int, lam:
         states = np.array(states)
         dt = T / m
     t = dt * np.arange(states.shape[0])
-    p = states[:, n:, :] * np.exp(-lam[None, None, :] * t[:, None, None])
+    p = states * np.exp(-lam[None, None, :] * t[:, None, None])
     return p, dt
 
 
@@ -564,7 +562,8 @@ def floquet_modes(result: FloquetResult, *, samples: int = 64) -> FloquetModes:
     Notes
     -----
     p(t) = Σ_r c_r e^{j r 2Ω t}; the harmonic r of a rotating-frame model is the
-    rotating-frame component ν_r = Im λ + 2rΩ, whose real motion Re(c_r e^{jν_r t}) the
+    rotating-frame component ν_r = Im λ + 2rΩ (r found from the shape's own velocity-to-
+    displacement ratio, so that a stiff mode cannot alias among the samples), whose real motion Re(c_r e^{jν_r t}) the
     stationary frame sees on y + jz as (c_Y + j c_Z) at Ω + ν_r and (c̄_Y + j c̄_Z) at
     Ω − ν_r (Eq. 29); for a stationary-frame model the roles of the frames swap (S sees
     ν_r, R sees ν_r − Ω and −ν_r − Ω).  The frequency reported in each frame is the one
@@ -576,26 +575,24 @@ def floquet_modes(result: FloquetResult, *, samples: int = 64) -> FloquetModes:
     # One per real motion: Im μ > 0, or μ real (the conjugate of a complex μ describes the same motion).
     tol = 1e-12 * np.maximum(np.abs(mu), 1e-300)
     picks = np.nonzero((mu.imag > tol) | (np.abs(mu.imag) <= tol))[0]
-    # The base harmonic: each Floquet vector is closest (MAC) to a mode of the averaged system
-    # A_0 = mean of A(θ); its frequency fixes k in λ + j2kΩ, so that the sampled p(t) carries
-    # harmonics near 0 and a stiff high mode does not alias among the few samples per period.
-    A0 = model.harmonic[0] if model.harmonic is not None else model.states(np.pi * np.arange(8) / 8).mean(axis=0)
-    lam0, V0 = scipy.linalg.eig(A0)
-    X = result.vectors[:, picks]
-    overlap = np.abs(V0.conj().T @ X) ** 2 / np.outer(np.sum(np.abs(V0) ** 2, axis=0), np.sum(np.abs(X) ** 2, axis=0))
-    nearest = lam0[np.argmax(overlap, axis=0)]
     lam = result.exponents[picks]
-    shift = np.round((nearest.imag - lam.imag) / (2.0 * speed))
-    base = lam + 2j * speed * shift
-    p, _ = _periodic_parts(result, picks, samples, base)
+    p, _ = _periodic_parts(result, picks, samples, lam)
     m = p.shape[0]
-    c = np.fft.fft(p, axis=0) / m  # c[r] <-> e^{j r (2π/(m dt)) t} = e^{j r 2Ω t} (period T = m dt)
-    r = np.fft.fftfreq(m, d=1.0 / m)  # integer harmonic numbers
+    n = model.n
+    c = np.fft.fft(p, axis=0) / m  # c[r] <-> e^{j r 2Ω t} (period T = m dt), aliased modulo m
+    # The true frequency of each harmonic from the mode shape itself: x = e^{λt} Σ c_r e^{j2Ωrt}
+    # with q̇ = v gives c_r^v = (λ + j2Ωr) c_r^q for the true r, which the few samples per period
+    # cannot tell apart from r + m (a stiff high mode aliases); the velocity-to-displacement
+    # ratio fixes it: ν_r = Im(c_r^qᴴ c_r^v)/|c_r^q|², snapped to Im λ + 2Ω·integer.
+    cq, cv = c[:, n:, :], c[:, :n, :]
+    den = np.sum(np.abs(cq) ** 2, axis=1)
+    ratio = np.sum(np.conj(cq) * cv, axis=1) / np.where(den > 0, den, 1.0)
+    integer = np.round((ratio.imag - lam.imag[None, :]) / (2.0 * speed))
+    nu = lam.imag[None, :] + 2.0 * speed * integer  # (m, picks), in the model's frame
     h = model.half
-    Yc, Zc = c[:, 0:h:2, :], c[:, h::2, :]  # translations, (m, nodes, picks)
+    Yc, Zc = cq[:, 0:h:2, :], cq[:, h::2, :]  # translations, (m, nodes, picks)
     plus = np.sum(np.abs(Yc + 1j * Zc) ** 2, axis=1)  # (m, picks)
     minus = np.sum(np.abs(Yc - 1j * Zc) ** 2, axis=1)
-    nu = base.imag[None, :] + 2.0 * speed * r[:, None]  # (m, picks), in the model's frame
     total = np.sum(plus + minus, axis=0)
     total = np.where(total > 0, total, 1.0)
     if model.frame == "rotating":
