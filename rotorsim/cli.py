@@ -47,29 +47,49 @@ def _emit(args, payload: dict, table: str) -> None:
         print(table)
 
 
+def _direction(share: float) -> str:
+    """forward / backward, with the share when the whirl is mixed (anisotropic bearings)."""
+    if 0.02 < share < 0.98:
+        return f"{'forward' if share >= 0.5 else 'backward'} ({100 * max(share, 1 - share):.0f} %)"
+    return "forward" if share >= 0.5 else "backward"
+
+
 def cmd_whirl(args) -> None:
+    from .analysis.method import ROTATING_LTI, formulation, whirl_modes
     from .analysis.modal import whirl
     from .analysis.reduction import reduced
 
     scenario, system = _load(args.scenario)
     speed = args.speed / RPM
+    kind = formulation(system.at_speed(speed))
     if args.modes:
         system.require_isotropic("whirl speed analysis")
         if args.modes > system.half:
             raise CliError(f"--modes must be 1 .. {system.half} for this model, got {args.modes}")
-        system = reduced(system, speed, args.modes)
-    modes = whirl(system, speed)
-    if args.frame == "rotating":
-        w = modes.whirl_speeds * RPM
-        ld = modes.log_decrements
-        fwd = modes.forward_relative >= 0.5
-        label = "relative to R"
+        system = reduced(system.at_speed(speed), speed, args.modes)
+    convergence = None
+    if kind == ROTATING_LTI:
+        modes = whirl(system, speed)
+        method = kind
+        if args.frame == "rotating":
+            w, ld, share = modes.whirl_speeds * RPM, modes.log_decrements, modes.forward_relative
+        else:
+            st = modes.stationary()
+            w, ld, share = st.whirl_speeds * RPM, st.log_decrements, st.forward.astype(float)
     else:
-        st = modes.stationary()
-        w, ld, fwd = st.whirl_speeds * RPM, st.log_decrements, st.forward
-        label = "stationary"
+        found = whirl_modes(system, speed)
+        method, convergence = found.method, found.convergence
+        if args.frame == "rotating":
+            order = np.argsort(found.rotating_rad_s, kind="stable")
+            w, share = found.rotating_rad_s[order] * RPM, found.forward_relative_share[order]
+            ld = found.log_decrements("rotating")[order]
+        else:
+            w, ld, share = np.abs(found.stationary_rad_s) * RPM, found.log_decrements("stationary"), found.forward_share
+    label = "relative to R" if args.frame == "rotating" else "stationary"
     n = min(args.count, len(w)) if args.count else len(w)
     if args.plot:
+        if kind != ROTATING_LTI:
+            raise CliError("--plot draws rotating-frame mode shapes: it needs isotropic bearings")
         from . import plot
 
         plot.mode_shapes(
@@ -77,35 +97,74 @@ def cmd_whirl(args) -> None:
         )
     rows = [f"{'mode':>4}  {'whirl speed (rpm)':>18}  {'log decrement':>14}  direction ({label})"]
     for i in range(n):
-        rows.append(f"{i + 1:>4}  {w[i]:>18.2f}  {ld[i]:>14.4e}  {'forward' if fwd[i] else 'backward'}")
-    head = f"{scenario.title}: whirl speeds at {args.speed:g} rpm, {args.frame} frame" + (
+        rows.append(f"{i + 1:>4}  {w[i]:>18.2f}  {ld[i]:>14.4e}  {_direction(share[i])}")
+    head = f"{scenario.title}: whirl speeds at {args.speed:g} rpm, {args.frame} frame, {method}" + (
         f", reduced model r = {args.modes}" if args.modes else ""
     )
+    if convergence is not None:
+        head += f", convergence {convergence:.1e}"
     _emit(
         args,
         {
             "speed_rpm": args.speed,
             "frame": args.frame,
+            "method": method,
+            "convergence": convergence,
             "modes_per_plane": args.modes or None,
             "whirl_speeds_rpm": [float(x) for x in w[:n]],
             "log_decrements": [float(x) for x in ld[:n]],
-            "directions": ["forward" if f else "backward" for f in fwd[:n]],
+            "directions": ["forward" if f >= 0.5 else "backward" for f in share[:n]],
+            "forward_share": [float(x) for x in share[:n]],
         },
         head + "\n" + "\n".join(rows),
     )
 
 
 def cmd_critical(args) -> None:
-    from .analysis.critical import critical_speeds
+    from .analysis.critical import critical_speed_table
 
     scenario, system = _load(args.scenario)
-    crit = critical_speeds(system) * RPM
-    n = min(args.count, len(crit)) if args.count else len(crit)
-    rows = [f"{i + 1:>4}  {c:>12.2f}" for i, c in enumerate(crit[:n])]
+    table = critical_speed_table(system, count=args.count or None, definition=args.definition)
+
+    def records(items):
+        return [
+            {
+                "speed_rpm": float(c.speed * RPM),
+                "multiplicity": c.multiplicity,
+                "whirl": c.whirl,
+                "plane": c.plane,
+                "order": c.order,
+                "log_decrement": c.log_decrement,
+            }
+            for c in items
+        ]
+
+    rows = [f"{'':>4}  {'speed (rpm)':>12}  {'mult.':>5}  {'whirl':<22}  {'plane':<10}  log dec"]
+    for i, c in enumerate(table.speeds, start=1):
+        ld = f"{c.log_decrement:.4e}" if c.log_decrement is not None else ""
+        rows.append(f"{i:>4}  {c.speed * RPM:>12.2f}  {c.multiplicity:>5}  {c.whirl or '':<22}  {c.plane or '':<10}  {ld}")
+    if not table.speeds:
+        rows.append("  (none)")
+    for name, items in table.also.items():
+        rows.append(f"also, {name}: " + (", ".join(f"{c.speed * RPM:.2f}" for c in items) or "none"))
+    rows += [f"note: {note}" for note in table.notes]
+    head = f"{scenario.title}: critical speeds, {table.definition}; {table.method}"
+    if table.convergence is not None:
+        head += f", {table.harmonics} harmonic pairs, convergence {table.convergence:.1e}"
     _emit(
         args,
-        {"critical_speeds_rpm": [float(c) for c in crit[:n]]},
-        f"{scenario.title}: undamped major critical speeds (Eq. 41), rpm\n" + "\n".join(rows),
+        {
+            "definition": table.definition,
+            "method": table.method,
+            "critical_speeds_rpm": [float(c.speed * RPM) for c in table.speeds],
+            "critical_speeds": records(table.speeds),
+            "also": {name: records(items) for name, items in table.also.items()},
+            "complex_roots_rpm": [[float(z.real * RPM), float(z.imag * RPM)] for z in table.complex_roots_rad_s],
+            "harmonics": table.harmonics,
+            "convergence": table.convergence,
+            "notes": table.notes,
+        },
+        head + "\n" + "\n".join(rows),
     )
 
 
@@ -122,12 +181,19 @@ def cmd_campbell(args) -> None:
         plot.campbell(data, args.plot, critical_speeds(system) * RPM, title=f"Campbell diagram: {scenario.title}")
     payload = {
         "speed_rpm": [float(s) for s in args.speeds],
+        "method": data["method"],
+        "convergence": data["convergence"],
+        "tracking": data["tracking"],
         "whirl_speeds_rpm": np.abs(stat).tolist(),
         "forward": (stat >= 0).tolist(),
         "rotating_whirl_speeds_rpm": (data["rotating_rad_s"] * RPM).tolist(),
         "log_decrements": data["log_decrements"].tolist(),
+        "log_decrement_frame": data["log_decrement_frame"],
     }
-    rows = ["speed (rpm) | stationary whirl speeds (rpm), b = backward"]
+    if "growth_rate_per_s" in data:
+        payload["growth_rate_per_s"] = data["growth_rate_per_s"].tolist()
+        payload["share"] = data["share"].tolist()
+    rows = [f"{data['method']}; speed (rpm) | stationary whirl speeds (rpm), b = backward"]
     for s, row in zip(args.speeds, stat):
         rows.append(f"{s:>10.1f} | " + " ".join(f"{abs(w):9.1f}{'b' if w < 0 else ' '}" for w in row))
     if args.plot:
@@ -147,11 +213,15 @@ def cmd_stability(args) -> None:
         plot.stability(data, args.plot, title=f"Stability: {scenario.title}")
     payload = {
         "speed_rpm": [float(s) for s in args.speeds],
+        "method": data["method"],
+        "convergence": data["convergence"],
         "growth_rate_per_s": data["growth_rate_per_s"].tolist(),
         "min_log_decrement": [float(x) if np.isfinite(x) else None for x in data["min_log_decrement"]],
+        "log_decrement_frame": data["log_decrement_frame"],
         "unstable_regions_rpm": regions,
     }
-    rows = [f"{'speed (rpm)':>12}  {'max Re λ (1/s)':>15}  {'min log dec':>12}"]
+    rows = [data["method"] + (f", growth rates to {data['convergence']:.1e} 1/s" if data["convergence"] is not None else "")]
+    rows.append(f"{'speed (rpm)':>12}  {'max Re λ (1/s)':>15}  {'min log dec':>12}")
     for s, g, d in zip(args.speeds, data["growth_rate_per_s"], data["min_log_decrement"]):
         rows.append(f"{s:>12.1f}  {g:>15.4g}  {d:>12.4g}{'  UNSTABLE' if g > 0 else ''}")
     rows.append("unstable: " + (", ".join(f"{a:.1f} - {b:.1f} rpm" for a, b in regions) if regions else "none in this range"))
@@ -163,16 +233,22 @@ def cmd_response(args) -> None:
     from .analysis.forced import response_sweep
 
     scenario, system = _load(args.scenario)
-    system.require_isotropic("forced response")
     nodes = args.nodes or None
     resp = response_sweep(system, args.speeds / RPM, nodes=nodes, gravity=scenario.gravity)
     if args.plot:
         from . import plot
 
         plot.response(resp, args.plot, critical_rpm=critical_speeds(system) * RPM, title=f"Response: {scenario.title}")
+
+    def orders(store):
+        return {str(k): {"amplitude_m": np.abs(a).tolist(), "phase_rad": np.angle(a).tolist()} for k, a in sorted(store.items())}
+
     payload = {
         "speed_rpm": [float(s) for s in args.speeds],
         "nodes": list(resp.nodes),
+        "method": resp.method,
+        "convergence": resp.convergence,
+        "harmonics": resp.harmonics,
         "unbalance_amplitude_m": resp.unbalance.tolist(),
         "unbalance_phase_rad": resp.unbalance_phase.tolist(),
         "gravity_2x_amplitude_m": resp.gravity_2x.tolist(),
@@ -180,8 +256,14 @@ def cmd_response(args) -> None:
         "gravity_static_z_m": resp.gravity_static_z.tolist(),
         "gravity_rotating_y_amplitude_m": resp.gravity_rotating_y.tolist(),
         "gravity_rotating_z_amplitude_m": resp.gravity_rotating_z.tolist(),
+        "unbalance_orders": orders(resp.unbalance_orders),
+        "gravity_orders": orders(resp.gravity_orders),
     }
-    rows = [f"{'speed (rpm)':>11}  " + "  ".join(f"{'node ' + str(k) + ' 1x / 2x (m)':>24}" for k in resp.nodes)]
+    rows = [
+        resp.method
+        + (f", convergence {resp.convergence:.1e} ({resp.harmonics} harmonics)" if resp.convergence is not None else "")
+    ]
+    rows.append(f"{'speed (rpm)':>11}  " + "  ".join(f"{'node ' + str(k) + ' 1x / 2x (m)':>24}" for k in resp.nodes))
     for i, s in enumerate(args.speeds):
         rows.append(
             f"{s:>11.1f}  "
@@ -384,8 +466,19 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--frame", choices=("rotating", "stationary"), default="rotating", help="reference frame (default rotating)")
     s.add_argument("--modes", type=int, default=0, metavar="R", help="modal transform with R modes per plane (Sec. 4); 0 = full")
     s.add_argument("--count", type=int, default=0, metavar="N", help="print only the lowest N modes")
-    s = add("critical", cmd_critical, "undamped major critical speeds (Eq. 41)")
+    s = add(
+        "critical",
+        cmd_critical,
+        "critical speeds, each once with its multiplicity (Eq. 41 or, for real bearings, its counterparts)",
+    )
     s.add_argument("--count", type=int, default=0, metavar="N", help="print only the lowest N")
+    s.add_argument(
+        "--definition",
+        choices=("auto", "eq41", "damped"),
+        default="auto",
+        help="auto (default): Eq. 41 or its stationary-frame / harmonic-balance form, damped 1x crossings for "
+        "cross-coupled bearings; eq41; damped (ROSS's definition)",
+    )
     s = add(
         "campbell", cmd_campbell, "Campbell diagram: tracked stationary-frame whirl speeds vs spin speed", speeds=True, plot=True
     )

@@ -27,8 +27,8 @@ class ScenarioError(ValueError):
         super().__init__(f"{file}: {key}: {problem}" if key else f"{file}: {problem}")
 
 
-# Key specs: name -> (kind, limit, default, unit/description).  kinds: "float", "int",
-# "bool", "str", "vec2", "vec4", "table"; limits: ">0", ">=0", "any", a tuple of choices, or None.
+# Key specs: name -> (kind, limit, default, unit/description).  kinds: "float", "floats" (a number
+# or a list of numbers), "int", "bool", "str", "vec2", "vec4", "table"; limits: ">0", ">=0", "any", a tuple of choices, or None.
 _REQ = object()
 
 SCHEMA: dict[str, dict[str, tuple]] = {
@@ -72,18 +72,20 @@ SCHEMA: dict[str, dict[str, tuple]] = {
     },
     "bearing": {
         "node": ("int", ">0", _REQ, "1-based node"),
-        "k": ("float", ">=0", None, "N/m, isotropic stiffness (Eq. 24)"),
-        "c": ("float", ">=0", None, "N s/m, isotropic damping"),
-        "k_yz": ("float", "any", None, "N/m, cross-coupled stiffness (k_zy = -k_yz)"),
-        "c_yz": ("float", "any", None, "N s/m, cross-coupled damping"),
-        "kyy": ("float", ">=0", None, "N/m, stationary frame"),
-        "kzz": ("float", ">=0", None, "N/m"),
-        "kyz": ("float", "any", None, "N/m"),
-        "kzy": ("float", "any", None, "N/m"),
-        "cyy": ("float", ">=0", None, "N s/m"),
-        "czz": ("float", ">=0", None, "N s/m"),
-        "cyz": ("float", "any", None, "N s/m"),
-        "czy": ("float", "any", None, "N s/m"),
+        "k": ("floats", ">=0", None, "N/m, isotropic stiffness (Eq. 24)"),
+        "c": ("floats", ">=0", None, "N s/m, isotropic damping"),
+        "k_yz": ("floats", "any", None, "N/m, cross-coupled stiffness (k_zy = -k_yz)"),
+        "c_yz": ("floats", "any", None, "N s/m, cross-coupled damping"),
+        "kyy": ("floats", ">=0", None, "N/m, stationary frame"),
+        "kzz": ("floats", ">=0", None, "N/m"),
+        "kyz": ("floats", "any", None, "N/m"),
+        "kzy": ("floats", "any", None, "N/m"),
+        "cyy": ("floats", ">=0", None, "N s/m"),
+        "czz": ("floats", ">=0", None, "N s/m"),
+        "cyz": ("floats", "any", None, "N s/m"),
+        "czy": ("floats", "any", None, "N s/m"),
+        "speeds_rpm": ("floats", ">=0", None, "rpm, speeds of a coefficient table (then lists, one value per speed)"),
+        "extrapolation": ("str", ("error", "hold", "linear"), "error", "outside the table: refuse, hold, extend"),
     },
     "loads": {
         "gravity": ("vec2", "any", (-9.80665, 0.0), "m/s2, stationary (g_y, g_z); [0, 0] for none"),
@@ -153,6 +155,12 @@ class _Reader:
             return raw
         if kind == "table":
             return raw
+        if kind == "floats":
+            if isinstance(raw, list):
+                if not raw:
+                    raise bad("must be a number or a non-empty list of numbers, got []")
+                return tuple(self.value("float", limit, v, f"{key}[{i}]", unit) for i, v in enumerate(raw, start=1))
+            return self.value("float", limit, raw, key, unit)
         if kind in ("vec2", "vec4"):
             n = 2 if kind == "vec2" else 4
             if not isinstance(raw, list) or len(raw) != n:
@@ -332,16 +340,30 @@ def loads(text: str, file: str = "<scenario>") -> Scenario:
         full = [k for k in ("kyy", "kzz", "kyz", "kzy", "cyy", "czz", "cyz", "czy") if f[k] is not None]
         if iso and full:
             raise rd.error(f"{key}.{full[0]}", "mixes the isotropic form (k, c, k_yz, c_yz) with the general one")
+        speeds = f["speeds_rpm"]
+        table = {"extrapolation": f["extrapolation"]}
+        if speeds is not None:
+            speeds = speeds if isinstance(speeds, tuple) else (speeds,)
+            if any(b <= a for a, b in zip(speeds, speeds[1:])):
+                raise rd.error(f"{key}.speeds_rpm", f"must increase strictly (rpm), got {list(speeds)}")
+            table["speeds"] = tuple(v * math.pi / 30.0 for v in speeds)
+        for name in iso + full:
+            if isinstance(f[name], tuple):
+                if speeds is None:
+                    raise rd.error(f"{key}.{name}", "is a list, which needs speeds_rpm (one value per speed)")
+                if len(f[name]) != len(speeds):
+                    raise rd.error(f"{key}.{name}", f"has {len(f[name])} values for {len(speeds)} speeds_rpm; give one per speed")
         if full:
             missing = [k for k in ("kyy", "kzz") if f[k] is None]
             if missing:
                 raise rd.error(f"{key}.{missing[0]}", "missing; the general form needs at least kyy and kzz (N/m)")
-            g = {k: (f[k] or 0.0) for k in ("kyy", "kzz", "kyz", "kzy", "cyy", "czz", "cyz", "czy")}
-            bearings.append(Bearing(node=f["node"], **g))
+            g = {k: (0.0 if f[k] is None else f[k]) for k in ("kyy", "kzz", "kyz", "kzy", "cyy", "czz", "cyz", "czy")}
+            bearings.append(Bearing(node=f["node"], **g, **table))
         else:
             if f["k"] is None:
                 raise rd.error(f"{key}.k", "missing; give k (N/m) or the general kyy, kzz, ...")
-            bearings.append(Bearing.isotropic(f["node"], f["k"], f["c"] or 0.0, f["k_yz"] or 0.0, f["c_yz"] or 0.0))
+            zero = lambda x: 0.0 if x is None else x  # noqa: E731
+            bearings.append(Bearing.isotropic(f["node"], f["k"], zero(f["c"]), zero(f["k_yz"]), zero(f["c_yz"]), **table))
     nodes = [b.node for b in bearings]
     dup = sorted({n for n in nodes if nodes.count(n) > 1})
     if dup:

@@ -319,7 +319,7 @@ def test_cli_prints_the_warning_and_still_answers(tmp_path):
     )
     assert proc.returncode == 0, proc.stderr
     assert "IllConditionedWarning" in proc.stderr and "Traceback" not in proc.stderr
-    assert "undamped major critical speeds" in proc.stdout
+    assert "critical speeds, Eq. 41" in proc.stdout
 
 
 def test_conditioning_of_the_paper_rotors_is_modest():

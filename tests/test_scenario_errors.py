@@ -117,12 +117,38 @@ def test_cli_bad_speeds_argument():
     assert proc.returncode == 2 and "START:STOP:COUNT" in proc.stderr and "Traceback" not in proc.stderr
 
 
-def test_cli_anisotropic_bearing_is_refused_cleanly(tmp_path):
+def test_cli_anisotropic_bearing_is_analysed_and_says_how(tmp_path):
     text = GOOD.replace("k = 0.33e8      # N/m\nc = 0.18e4      # N s/m", "kyy = 0.33e8\nkzz = 0.5e8\ncyy = 0.18e4\nczz = 0.18e4")
     path = tmp_path / "aniso.toml"
     path.write_text(text)
-    proc = run_cli("whirl", str(path), "--speed", "1000")
-    assert proc.returncode == 2 and "anisotropic" in proc.stderr and "Traceback" not in proc.stderr
+    proc = run_cli("whirl", str(path), "--speed", "12000", "--count", "4", "--json")
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout)
+    assert out["method"].startswith("Floquet") and out["convergence"] <= 1e-9 and len(out["whirl_speeds_rpm"]) == 4
+
+
+def test_bearing_table_keys(tmp_path):
+    table = "speeds_rpm = [0, 10000, 20000]\nkyy = [0.3e8, 0.33e8, 0.36e8]\nkzz = 0.5e8\ncyy = 0.18e4"
+    path = tmp_path / "table.toml"
+    path.write_text(GOOD.replace("k = 0.33e8      # N/m\nc = 0.18e4      # N s/m", table, 1))
+    from rotorsim.scenario import load
+
+    bearing = load(path).rotor.bearings[0]
+    assert bearing.is_speed_dependent and bearing.kyy == (0.3e8, 0.33e8, 0.36e8) and bearing.kzz == (0.5e8,) * 3
+    for bad, key, problem in (
+        ("kyy = [0.3e8, 0.33e8]", "bearings[1].kyy", "has 2 values for 3 speeds_rpm"),
+        ("speeds_rpm = [0, 20000, 10000]", "bearings[1].speeds_rpm", "must increase strictly"),
+        ("extrapolation = 'cubic'", "bearings[1].extrapolation", "must be one of"),
+        ("kyy = [-1.0, 0.33e8, 0.36e8]", "bearings[1].kyy[1]", "must be >= 0"),
+    ):
+        name = bad.split(" =")[0]
+        lines = [line for line in table.splitlines() if not line.startswith(name + " =")] + [bad]
+        path.write_text(GOOD.replace("k = 0.33e8      # N/m\nc = 0.18e4      # N s/m", "\n".join(lines), 1))
+        proc = run_cli("critical", str(path))
+        assert proc.returncode == 2 and key in proc.stderr and problem in proc.stderr, proc.stderr
+    path.write_text(GOOD.replace("k = 0.33e8      # N/m\nc = 0.18e4      # N s/m", "k = [0.33e8, 0.4e8]", 1))
+    proc = run_cli("critical", str(path))
+    assert proc.returncode == 2 and "bearings[1].k" in proc.stderr and "needs speeds_rpm" in proc.stderr
 
 
 def test_cli_contract_json():

@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg
+import scipy.sparse.linalg
 from scipy.optimize import brentq
 
 from ..system import System
@@ -225,11 +226,20 @@ def harmonic_operator(system: System, harmonics: int):
     return Kh, Nh, family
 
 
-def _eq41_harmonic(system: System, harmonics: int):
+def _eq41_harmonic(system: System, harmonics: int, near: float | None = None):
+    """Roots of the harmonic-balance Eq. 41 (all, or the few nearest Ω = ``near`` by shift-invert)."""
     Kh, Nh, family = harmonic_operator(system, harmonics)
     n = system.ndof
     h = system.half
-    mu, vec = scipy.linalg.eig(Kh, Nh)
+    if near is None:
+        mu, vec = scipy.linalg.eig(Kh, Nh)
+    else:
+        # ν = 1/(μ − σ) of (Kh − σ Nh)⁻¹ Nh: the largest |ν| are the roots nearest σ = Ω².
+        sigma = near**2
+        lu = scipy.linalg.lu_factor(Kh - sigma * Nh)
+        op = scipy.sparse.linalg.LinearOperator(Kh.shape, matvec=lambda x: scipy.linalg.lu_solve(lu, Nh @ x), dtype=complex)
+        nu, vec = scipy.sparse.linalg.eigs(op, k=4, which="LM", v0=np.ones(Kh.shape[0], dtype=complex))
+        mu = sigma + 1.0 / nu
     real, cplx = _real_roots(mu)
     speeds, info = [], []
     for i in real:
@@ -252,27 +262,34 @@ def _eq41_harmonic(system: System, harmonics: int):
 def _self_consistent(roots_at, system: System, starts: np.ndarray) -> tuple[np.ndarray, list]:
     """For bearings tabulated against speed: each root Ω_i of roots_at(system.at_speed(Ω)) with Ω_i = Ω.
 
-    The i-th root is followed by the secant method on f(Ω) = root_i(Ω) − Ω from its value at
-    the assembly speed.
+    Each root is followed from its value at the assembly speed (as the root nearest its
+    previous value) by the secant method on f(Ω) = root(Ω) − Ω.
     """
     found, infos = [], []
-    for i, start in enumerate(starts):
+    for start in starts:
+        last = [float(start)]  # the root followed: the one nearest its previous value (close pairs stay apart)
 
-        def f(speed, i=i):
-            values, info, _ = roots_at(system.at_speed(speed))
-            order = np.argsort(values)
-            return (values[order[i]] - speed, info[order[i]]) if i < len(values) else (np.nan, None)
+        def f(speed, last=last):
+            try:
+                values, info, _ = roots_at(system.at_speed(speed), speed)
+            except ValueError:  # beyond a bearing table that refuses to extrapolate: no root there
+                return np.nan, None
+            if not len(values):
+                return np.nan, None
+            k = int(np.argmin(np.abs(values - last[0])))
+            last[0] = float(values[k])
+            return values[k] - speed, info[k]
 
         a, b = float(start), float(start) * (1 + 1e-3)
         fa, fb = f(a)[0], f(b)[0]
-        for _ in range(60):
+        for _ in range(40):
             if not np.isfinite(fb) or fb == fa:
                 break
             a, b, fa = b, b - fb * (b - a) / (fb - fa), fb
             fb = f(b)[0]
             if abs(b - a) <= 1e-12 * abs(b):
                 break
-        if np.isfinite(fb) and abs(fb) <= 1e-9 * abs(b):
+        if np.isfinite(fb) and abs(fb) <= 1e-9 * abs(b) and not any(abs(b - x) <= 1e-12 * b for x in found):
             found.append(b)
             infos.append(f(b)[1])
     return np.array(found), infos
@@ -387,8 +404,19 @@ def critical_speed_table(
     speeds, info, cplx = undamped(system)
     cplx = sorted(cplx, key=abs)[: count or 8]
     if system.bearing_speed is not None:
-        starts = np.sort(speeds)[: count or len(speeds)]
-        speeds, info = _self_consistent(undamped, system, starts)
+        # Twice the roots asked for: two starts can end on one root (close pairs merge or turn complex).
+        starts = np.sort(speeds)[: 2 * count if count else len(speeds)]
+        if roots_at is None:  # the truncation found at the assembly speed serves the iterations
+
+            def tracked(sys_, near, N=used_harmonics):
+                return _eq41_harmonic(sys_, N, near)
+
+        else:
+
+            def tracked(sys_, near):
+                return roots_at(sys_)
+
+        speeds, info = _self_consistent(tracked, system, starts)
         notes.append("speed-dependent bearings: each undamped root solved with the bearings at that speed")
     undamped_list = _group(np.asarray(speeds, dtype=float), info)[: count or None] if len(speeds) else []
     if cplx:
