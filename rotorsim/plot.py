@@ -29,20 +29,34 @@ def campbell(data: dict, path, critical_rpm=None, title="Campbell diagram"):
     fig, ax = plt.subplots(figsize=(7, 5))
     sp = data["speed_rad_s"] * RPM
     stat = data["stationary_rad_s"] * RPM
+    # Branches sorted at each speed (not tracked) are drawn as points: a line would join different modes.
+    sorted_only = str(data.get("tracking", "")).startswith("sorted")
     for k in range(stat.shape[1]):
         w = stat[:, k]
         fwd = np.where(w >= 0, np.abs(w), np.nan)
         bwd = np.where(w < 0, np.abs(w), np.nan)
+        if sorted_only:
+            ax.plot(sp, fwd, "o", ms=3, color="C0")
+            ax.plot(sp, bwd, "o", ms=3, mfc="none", color="C1")
+            continue
         (line,) = ax.plot(sp, fwd, "-", lw=1.5)
         ax.plot(sp, bwd, "--", lw=1.2, color=line.get_color())
+    if "growth_rate_per_s" in data:  # a Floquet rotor: mark the growing modes (the resonance bands)
+        grow = data["growth_rate_per_s"] > 0
+        rows = np.nonzero(grow)
+        ax.plot(sp[rows[0]], np.abs(stat[grow]), "r.", ms=4, label="growing (unstable)")
     ax.plot(sp, sp, "k:", lw=1, label="1× (synchronous)")
     ax.plot(sp, 2 * sp, color="0.6", ls=":", lw=1, label="2×")
     if critical_rpm is not None:
         for c in critical_rpm:
             if sp[0] <= c <= sp[-1]:
                 ax.plot([c], [c], "ko", ms=4)
-    ax.plot([], [], "k-", label="forward whirl")
-    ax.plot([], [], "k--", label="backward whirl")
+    if sorted_only:
+        ax.plot([], [], "o", ms=3, color="C0", label="forward whirl")
+        ax.plot([], [], "o", ms=3, mfc="none", color="C1", label="backward whirl")
+    else:
+        ax.plot([], [], "k-", label="forward whirl")
+        ax.plot([], [], "k--", label="backward whirl")
     ax.set_xlabel("spin speed (rpm)")
     ax.set_ylabel("whirl speed, stationary frame (rpm)")
     ax.set_xlim(sp[0], sp[-1])
