@@ -243,33 +243,52 @@ def expm_batch(X: np.ndarray) -> np.ndarray:
     return E
 
 
-def _step_propagators(model: PeriodicModel, steps: int) -> list[np.ndarray]:
+def _step_propagators(model: PeriodicModel, steps: int) -> tuple[np.ndarray, np.ndarray]:
     """exp(Ω_k) of the fourth-order Magnus integrator for each of ``steps`` steps over one period.
 
     Ω_k = (h/2)(A_1 + A_2) + (√3/12) h² [A_2, A_1] at the two Gauss points of the step.
-    The exponentials are taken after a diagonal similarity (balancing of A(0)), which keeps
-    the norms and hence the scaling-and-squaring work small; it cancels in the product.
+    The exponentials are taken after a diagonal similarity S (balancing of A(0)), which keeps
+    the norms and hence the scaling-and-squaring work small; it telescopes in the product.
+    Returns (the balanced propagators Ẽ_k, stacked (steps, 2n, 2n), and the diagonal of S):
+    E_k = S Ẽ_k S⁻¹.
+
+    With A(θ) = A_0 + B_c cos 2θ + B_s sin 2θ the generators are combinations of six fixed
+    matrices, [A_2, A_1] = [A_0, B_1 − B_2] + [B_2, B_1] with B_i = c_i B_c + s_i B_s:
+    h A_0, B_c, B_s, [A_0, B_c], [A_0, B_s], [B_c, B_s], with weights per step.
     """
     T = model.period
     h = T / steps
     dtheta = math.pi / steps
     k = np.arange(steps)
-    A1 = model.states((k + _GAUSS[0]) * dtheta)
-    A2 = model.states((k + _GAUSS[1]) * dtheta)
-    _, (scale, _) = scipy.linalg.matrix_balance(A1[0], permute=False, separate=True)
-    inv = 1.0 / scale
-    gen = 0.5 * h * (A1 + A2) + (math.sqrt(3.0) / 12.0) * h * h * (A2 @ A1 - A1 @ A2)
-    E = expm_batch(inv[None, :, None] * gen * scale[None, None, :])
-    return list(scale[None, :, None] * E * inv[None, None, :])
+    t1, t2 = (k + _GAUSS[0]) * dtheta, (k + _GAUSS[1]) * dtheta
+    kappa = (math.sqrt(3.0) / 12.0) * h * h
+    if model.harmonic is not None:
+        A0, Bc, Bs = model.harmonic
+        _, (scale, _) = scipy.linalg.matrix_balance(A0 + Bc, permute=False, separate=True)
+        inv = 1.0 / scale
+        basis = np.array([A0, Bc, Bs, A0 @ Bc - Bc @ A0, A0 @ Bs - Bs @ A0, Bc @ Bs - Bs @ Bc])
+        basis = inv[None, :, None] * basis * scale[None, None, :]
+        c1, s1, c2, s2 = np.cos(2 * t1), np.sin(2 * t1), np.cos(2 * t2), np.sin(2 * t2)
+        weights = np.column_stack(
+            [np.full(steps, h), 0.5 * h * (c1 + c2), 0.5 * h * (s1 + s2), kappa * (c1 - c2), kappa * (s1 - s2), kappa * (c2 * s1 - s2 * c1)]
+        )
+        gen = np.einsum("kj,jab->kab", weights, basis)
+    else:
+        A1, A2 = model.states(t1), model.states(t2)
+        _, (scale, _) = scipy.linalg.matrix_balance(A1[0], permute=False, separate=True)
+        inv = 1.0 / scale
+        gen = 0.5 * h * (A1 + A2) + kappa * (A2 @ A1 - A1 @ A2)
+        gen = inv[None, :, None] * gen * scale[None, None, :]
+    return expm_batch(gen), scale
 
 
-def monodromy(model: PeriodicModel, steps: int) -> tuple[np.ndarray, list[np.ndarray]]:
-    """Φ(T) over half a revolution with ``steps`` Magnus steps, and the step propagators."""
-    props = _step_propagators(model, steps)
-    Phi = np.eye(2 * model.n)
-    for E in props:
-        Phi = E @ Phi
-    return Phi, props
+def monodromy(model: PeriodicModel, steps: int) -> tuple[np.ndarray, tuple]:
+    """Φ(T) over half a revolution with ``steps`` Magnus steps, and the (balanced) step propagators."""
+    E, scale = _step_propagators(model, steps)
+    Phi = E[0]
+    for Ek in E[1:]:
+        Phi = Ek @ Phi
+    return scale[:, None] * Phi / scale[None, :], (E, scale)
 
 
 def _match(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -302,8 +321,9 @@ class FloquetResult:
         Estimated error: the largest change of a multiplier, |Δμ|, by the Richardson
         extrapolation (or between N − 1 and N harmonics); the growth rates are good to about
         convergence / T (1/s).  With ``growth_tol`` the change of the growth rates (1/s).
-    propagators : list of ndarray or None
-        The Magnus step propagators (monodromy only), for the mode shapes over the period.
+    propagators : (ndarray, ndarray) or None
+        The balanced Magnus step propagators and the balancing (monodromy only; see
+        :func:`_step_propagators`), for the mode shapes over the period.
     """
 
     model: PeriodicModel
@@ -313,7 +333,7 @@ class FloquetResult:
     method: str
     resolution: int
     convergence: float
-    propagators: list | None = None
+    propagators: tuple | None = None
 
     @property
     def growth_rate(self) -> float:
@@ -350,6 +370,7 @@ def floquet(
     steps: int | None = None,
     start_steps: int = MIN_STEPS,
     harmonics: int | None = None,
+    least_stable: bool = False,
 ) -> FloquetResult:
     """Floquet multipliers and exponents of the rotor at spin speed Ω (rad/s).
 
@@ -370,6 +391,10 @@ def floquet(
         Fix the resolution instead (no refinement); ``harmonics`` likewise for Hill.
     start_steps : int
         First step count tried (a map warm-starts from the previous speed's).
+    least_stable : bool
+        With ``growth_tol``: converge only the growth rates of the least stable exponent and
+        of those that could be it within their estimated error (a stability verdict), not
+        those of the well-damped or stiff rest.
 
     Notes
     -----
@@ -403,8 +428,14 @@ def floquet(
             change, target = float(np.max(np.abs(mu - partner))), tol
         else:
             with np.errstate(divide="ignore"):
-                change = float(np.max(np.abs(np.log(np.abs(mu)) - np.log(np.abs(partner))))) / T
-            target = growth_tol
+                error = np.abs(np.log(np.abs(mu)) - np.log(np.abs(partner))) / T
+                rate = np.log(np.abs(mu)) / T
+            if least_stable:
+                # Only the exponents that could be the least stable one within their error count:
+                # the verdict and the largest growth rate are then right to the target.
+                top = np.max(rate - error)
+                error = error[rate + error >= top]
+            change, target = float(np.max(error)), growth_tol
         if steps is not None or change <= target or m >= MAX_STEPS:
             break
         coarse, m = fine, 2 * m
@@ -536,21 +567,14 @@ def _periodic_parts(result: FloquetResult, picks: np.ndarray, samples: int, lam:
     model = result.model
     T = model.period
     X = result.vectors[:, picks]
-    if result.propagators is not None:
-        m = len(result.propagators)
-        states = [X]
-        for E in result.propagators[:-1]:
-            states.append(E @ states[-1])
-        states = np.array(states)  # (m, 2n, picks)
-        dt = T / m
-    else:  # Hill: propagate with the Magnus steps of a modest resolution
-        m = samples
-        props = _step_propagators(model, m)
-        states = [X]
-        for E in props[:-1]:
-            states.append(E @ states[-1])
-        states = np.array(states)
-        dt = T / m
+    E, scale = result.propagators if result.propagators is not None else _step_propagators(model, samples)
+    m = len(E)
+    x = X / scale[:, None]  # balanced coordinates: E_k = S Ẽ_k S⁻¹
+    states = [x]
+    for Ek in E[:-1]:
+        states.append(Ek @ states[-1])
+    states = np.array(states) * scale[None, :, None]  # (m, 2n, picks)
+    dt = T / m
     t = dt * np.arange(states.shape[0])
     p = states * np.exp(-lam[None, None, :] * t[:, None, None])
     return p, dt

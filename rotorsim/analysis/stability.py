@@ -57,7 +57,7 @@ def instability_margin(system: System, speed: float) -> float:
     """max(Re λ − tolerance) over the roots: > 0 means unstable."""
     system = system.at_speed(speed)
     if formulation(system) == FLOQUET:
-        r = _floquet.floquet(system, speed, growth_tol=FLOQUET_GROWTH_TOL)
+        r = _floquet.floquet(system, speed, growth_tol=FLOQUET_GROWTH_TOL, least_stable=True)
         lam = r.exponents
         return float(np.max(lam.real - MARGIN * np.abs(lam) - FLOOR - r.convergence))
     if formulation(system) == ROTATING_LTI:
@@ -75,7 +75,8 @@ def stability_map(system: System, speeds: np.ndarray, *, refine: bool = True) ->
     otherwise, ``log_decrement_frame``), ``regions_rad_s``: [start, end] pairs where a
     root grows (:func:`instability_margin` > 0), the ends located by root finding between
     grid points when ``refine``; ``method`` and ``convergence`` (Floquet: the largest
-    estimated error of a growth rate over the speeds, 1/s, else None).
+    estimated error over the speeds of the largest growth rate, and of any that could be the
+    largest within its error, 1/s; else None).
     """
     speeds = np.asarray(speeds, dtype=float)
     kind = formulation(system.at_speed(speeds[0])) if speeds.size else formulation(system)
@@ -88,7 +89,7 @@ def stability_map(system: System, speeds: np.ndarray, *, refine: bool = True) ->
             # Warm start from the previous speed's step count (halved when it had a wide margin:
             # half the steps multiply the error by up to 2⁶ after the extrapolation).
             start = 16 if not steps else (steps[-1] // 2 if conv[-1] < FLOQUET_GROWTH_TOL / 64 else steps[-1])
-            r = _floquet.floquet(sys_s, s, growth_tol=FLOQUET_GROWTH_TOL, start_steps=max(start, 8))
+            r = _floquet.floquet(sys_s, s, growth_tol=FLOQUET_GROWTH_TOL, start_steps=max(start, 8), least_stable=True)
             modes = _floquet.floquet_modes(r)
             lam = r.exponents
             growth.append(float(lam.real.max()))
