@@ -270,7 +270,14 @@ def _step_propagators(model: PeriodicModel, steps: int) -> tuple[np.ndarray, np.
         basis = inv[None, :, None] * basis * scale[None, None, :]
         c1, s1, c2, s2 = np.cos(2 * t1), np.sin(2 * t1), np.cos(2 * t2), np.sin(2 * t2)
         weights = np.column_stack(
-            [np.full(steps, h), 0.5 * h * (c1 + c2), 0.5 * h * (s1 + s2), kappa * (c1 - c2), kappa * (s1 - s2), kappa * (c2 * s1 - s2 * c1)]
+            [
+                np.full(steps, h),
+                0.5 * h * (c1 + c2),
+                0.5 * h * (s1 + s2),
+                kappa * (c1 - c2),
+                kappa * (s1 - s2),
+                kappa * (c2 * s1 - s2 * c1),
+            ]
         )
         gen = np.einsum("kj,jab->kab", weights, basis)
     else:
