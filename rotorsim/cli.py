@@ -140,7 +140,15 @@ def _emit(args, payload: dict, table: str) -> None:
         print(table)
 
 
+def _direction(share: float) -> str:
+    """forward / backward, with the share when the whirl is mixed (anisotropic bearings)."""
+    if 0.02 < share < 0.98:
+        return f"{'forward' if share >= 0.5 else 'backward'} ({100 * max(share, 1 - share):.0f} %)"
+    return "forward" if share >= 0.5 else "backward"
+
+
 def cmd_whirl(args) -> None:
+    from .analysis.method import ROTATING_LTI, formulation, whirl_modes
     from .analysis.modal import whirl
     from .analysis.reduction import reduced
     from .tables import whirl_table
@@ -148,18 +156,44 @@ def cmd_whirl(args) -> None:
     u = _units(args)
     scenario, system = _load(args.scenario)
     speed = u.to_si(args.speed)
+    kind = formulation(system.at_speed(speed))
     if args.modes:
         system.require_isotropic("whirl speed analysis")
         if args.modes > system.half:
             raise CliError(f"--modes must be 1 .. {system.half} for this model, got {args.modes}")
-        system = reduced(system, speed, args.modes)
-    modes = whirl(system, speed)
-    table = whirl_table(modes, args.frame)
+        system = reduced(system.at_speed(speed), speed, args.modes)
+    convergence = None
+    if kind == ROTATING_LTI:
+        modes = whirl(system, speed)
+        method = kind
+        table = whirl_table(modes, args.frame)
+        if args.frame == "rotating":
+            share = modes.forward_relative
+        else:
+            share = modes.stationary().forward.astype(float)
+    else:
+        found = whirl_modes(system, speed)
+        method, convergence = found.method, found.convergence
+        if args.frame == "rotating":
+            order = np.argsort(found.rotating_rad_s, kind="stable")
+            w, share = found.rotating_rad_s[order], found.forward_relative_share[order]
+            ld = found.log_decrements("rotating")[order]
+        else:
+            w, ld, share = np.abs(found.stationary_rad_s), found.log_decrements("stationary"), found.forward_share
+        table = {
+            "mode": np.arange(1, len(w) + 1),
+            "whirl_speed_rad_s": np.asarray(w, dtype=float),
+            "log_decrement": np.asarray(ld, dtype=float),
+            "direction": np.where(np.asarray(share) >= 0.5, "forward", "backward"),
+        }
+    table["forward_share"] = np.asarray(share, dtype=float)
     label = "relative to R" if args.frame == "rotating" else "stationary"
     n = min(args.count, len(table["mode"])) if args.count else len(table["mode"])
     table = {k: v[:n] for k, v in table.items()}
-    w, ld, direction = table["whirl_speed_rad_s"], table["log_decrement"], table["direction"]
+    w, ld, share = table["whirl_speed_rad_s"], table["log_decrement"], table["forward_share"]
     if args.plot:
+        if kind != ROTATING_LTI:
+            raise CliError("--plot draws rotating-frame mode shapes: it needs isotropic bearings")
         from . import plot
 
         fig = plot.mode_shapes(
@@ -175,17 +209,22 @@ def cmd_whirl(args) -> None:
     rows = [f"{'mode':>4}  {'whirl speed (' + u.name + ')':>18}{hz}  {'log decrement':>14}  direction ({label})"]
     for i in range(n):
         f_hz = f"  {w[i] / (2 * math.pi):>10.3f}" if u.si else ""
-        rows.append(f"{i + 1:>4}  {u.speed(w[i]):>18.2f}{f_hz}  {ld[i]:>14.4e}  {direction[i]}")
-    head = f"{scenario.title}: whirl speeds at {args.speed:g} {u.name}, {args.frame} frame" + (
+        rows.append(f"{i + 1:>4}  {u.speed(w[i]):>18.2f}{f_hz}  {ld[i]:>14.4e}  {_direction(share[i])}")
+    head = f"{scenario.title}: whirl speeds at {args.speed:g} {u.name}, {args.frame} frame, {method}" + (
         f", reduced model r = {args.modes}" if args.modes else ""
     )
+    if convergence is not None:
+        head += f", convergence {convergence:.1e}"
     payload = {
         "speed_rad_s": speed,
         "frame": args.frame,
+        "method": method,
+        "convergence": convergence,
         "modes_per_plane": args.modes or None,
         "whirl_speeds_rad_s": w,
         "log_decrements": ld,
-        "directions": direction.tolist(),
+        "directions": table["direction"].tolist(),
+        "forward_share": share,
     }
     if u.si:
         payload["whirl_frequencies_hz"] = w / (2 * math.pi)
@@ -193,20 +232,58 @@ def cmd_whirl(args) -> None:
 
 
 def cmd_critical(args) -> None:
-    from .analysis.critical import critical_speeds
+    from .analysis.critical import critical_speed_table
     from .tables import critical_table
 
     u = _units(args)
     scenario, system = _load(args.scenario)
-    crit = critical_speeds(system)
-    n = min(args.count, len(crit)) if args.count else len(crit)
-    crit = crit[:n]
-    _write_csv(args, critical_table(crit))
-    rows = [f"{i + 1:>4}  {u.speed(c):>12.2f}" + (f"  {c / (2 * math.pi):>10.3f} Hz" if u.si else "") for i, c in enumerate(crit)]
-    payload = {"critical_speeds_rad_s": crit}
+    table = critical_speed_table(system, count=args.count or None, definition=args.definition)
+    _write_csv(args, critical_table(table))
+
+    def records(items):
+        return [
+            {
+                "speed_rad_s": float(c.speed),
+                "multiplicity": c.multiplicity,
+                "whirl": c.whirl,
+                "plane": c.plane,
+                "order": c.order,
+                "log_decrement": c.log_decrement,
+            }
+            for c in items
+        ]
+
+    hz = f"  {'(Hz)':>10}" if u.si else ""
+    rows = [f"{'':>4}  {'speed (' + u.name + ')':>14}{hz}  {'mult.':>5}  {'whirl':<22}  {'plane':<10}  log dec"]
+    for i, c in enumerate(table.speeds, start=1):
+        ld = f"{c.log_decrement:.4e}" if c.log_decrement is not None else ""
+        f_hz = f"  {c.speed / (2 * math.pi):>10.3f}" if u.si else ""
+        rows.append(
+            f"{i:>4}  {u.speed(c.speed):>14.2f}{f_hz}  {c.multiplicity:>5}  {c.whirl or '':<22}  {c.plane or '':<10}  {ld}"
+        )
+    if not table.speeds:
+        rows.append("  (none)")
+    for name, items in table.also.items():
+        rows.append(f"also, {name}: " + (", ".join(f"{u.speed(c.speed):.2f}" for c in items) or "none") + f" {u.name}")
+    rows += [f"note: {note}" for note in table.notes]
+    head = f"{scenario.title}: critical speeds ({u.name}), {table.definition}; {table.method}"
+    if table.convergence is not None:
+        head += f", {table.harmonics} harmonic pairs, convergence {table.convergence:.1e}"
+    crit = np.array([c.speed for c in table.speeds], dtype=float)
+    payload = {
+        "definition": table.definition,
+        "method": table.method,
+        "critical_speeds_rad_s": crit,
+        "critical_speeds": records(table.speeds),
+        "also": {name: records(items) for name, items in table.also.items()},
+        "complex_roots_rad_s": [[float(z.real), float(z.imag)] for z in table.complex_roots_rad_s],
+        "harmonics": table.harmonics,
+        "convergence": table.convergence,
+        "notes": table.notes,
+    }
     if u.si:
         payload["critical_frequencies_hz"] = crit / (2 * math.pi)
-    _emit(args, payload, f"{scenario.title}: undamped major critical speeds (Eq. 41), {u.name}\n" + "\n".join(rows))
+    _emit(args, payload, head + "\n" + "\n".join(rows))
 
 
 def cmd_campbell(args) -> None:
@@ -227,12 +304,19 @@ def cmd_campbell(args) -> None:
     _write_csv(args, campbell_table(data))
     payload = {
         "speed_rad_s": speeds,
+        "method": data["method"],
+        "convergence": data["convergence"],
+        "tracking": data["tracking"],
         "whirl_speeds_rad_s": np.abs(stat),
         "forward": (stat >= 0).tolist(),
         "rotating_whirl_speeds_rad_s": data["rotating_rad_s"],
         "log_decrements": data["log_decrements"],
+        "log_decrement_frame": data["log_decrement_frame"],
     }
-    rows = [f"speed ({u.name}) | stationary whirl speeds ({u.name}), b = backward"]
+    if "growth_rate_per_s" in data:
+        payload["growth_rate_per_s"] = data["growth_rate_per_s"]
+        payload["share"] = data["share"]
+    rows = [f"{data['method']}; speed ({u.name}) | stationary whirl speeds ({u.name}), b = backward"]
     for sp, row in zip(speeds, stat):
         rows.append(f"{u.speed(sp):>10.1f} | " + " ".join(f"{abs(u.speed(w)):9.1f}{'b' if w < 0 else ' '}" for w in row))
     _emit(args, payload, "\n".join(rows))
@@ -254,11 +338,15 @@ def cmd_stability(args) -> None:
     _write_csv(args, stability_table(data))
     payload = {
         "speed_rad_s": speeds,
+        "method": data["method"],
+        "convergence": data["convergence"],
         "growth_rate_per_s": data["growth_rate_per_s"],
         "min_log_decrement": data["min_log_decrement"],
+        "log_decrement_frame": data["log_decrement_frame"],
         "unstable_regions_rad_s": regions,
     }
-    rows = [f"{'speed (' + u.name + ')':>12}  {'max Re λ (1/s)':>15}  {'min log dec':>12}"]
+    rows = [data["method"] + (f", growth rates to {data['convergence']:.1e} 1/s" if data["convergence"] is not None else "")]
+    rows.append(f"{'speed (' + u.name + ')':>12}  {'max Re λ (1/s)':>15}  {'min log dec':>12}")
     for sp, g, d in zip(speeds, data["growth_rate_per_s"], data["min_log_decrement"]):
         rows.append(f"{u.speed(sp):>12.1f}  {g:>15.4g}  {d:>12.4g}{'  UNSTABLE' if g > 0 else ''}")
     rows.append(
@@ -287,7 +375,6 @@ def cmd_response(args) -> None:
 
     u = _units(args)
     scenario, system = _load(args.scenario)
-    system.require_isotropic("forced response")
     nodes = args.nodes or None
     speeds = u.to_si(args.speeds)
     resp = response_sweep(system, speeds, nodes=nodes, gravity=scenario.gravity)
@@ -307,9 +394,16 @@ def cmd_response(args) -> None:
         )
         _save_figure(fig, args.plot)
     _write_csv(args, response_table(resp))
+
+    def orders(store):
+        return {str(k): {"amplitude_m": np.abs(a), "phase_rad": np.angle(a)} for k, a in sorted(store.items())}
+
     payload = {
         "speed_rad_s": speeds,
         "nodes": list(resp.nodes),
+        "method": resp.method,
+        "convergence": resp.convergence,
+        "harmonics": resp.harmonics,
         "unbalance_amplitude_m": resp.unbalance,
         "unbalance_phase_rad": resp.unbalance_phase,
         "gravity_2x_amplitude_m": resp.gravity_2x,
@@ -318,8 +412,14 @@ def cmd_response(args) -> None:
         "gravity_static_z_m": resp.gravity_static_z,
         "gravity_rotating_y_amplitude_m": resp.gravity_rotating_y,
         "gravity_rotating_z_amplitude_m": resp.gravity_rotating_z,
+        "unbalance_orders": orders(resp.unbalance_orders),
+        "gravity_orders": orders(resp.gravity_orders),
     }
-    rows = [f"{'speed (' + u.name + ')':>11}  " + "  ".join(f"{'node ' + str(k) + ' 1x / 2x (m)':>24}" for k in resp.nodes)]
+    rows = [
+        resp.method
+        + (f", convergence {resp.convergence:.1e} ({resp.harmonics} harmonics)" if resp.convergence is not None else "")
+    ]
+    rows.append(f"{'speed (' + u.name + ')':>11}  " + "  ".join(f"{'node ' + str(k) + ' 1x / 2x (m)':>24}" for k in resp.nodes))
     for i, sp in enumerate(speeds):
         rows.append(
             f"{u.speed(sp):>11.1f}  "
@@ -668,8 +768,20 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--frame", choices=("rotating", "stationary"), default="rotating", help="reference frame (default rotating)")
     s.add_argument("--modes", type=int, default=0, metavar="R", help="modal transform with R modes per plane (Sec. 4); 0 = full")
     s.add_argument("--count", type=int, default=0, metavar="N", help="print only the lowest N modes")
-    s = add("critical", cmd_critical, "undamped major critical speeds (Eq. 41)", csv=True)
+    s = add(
+        "critical",
+        cmd_critical,
+        "critical speeds, each once with its multiplicity (Eq. 41 or, for real bearings, its counterparts)",
+        csv=True,
+    )
     s.add_argument("--count", type=int, default=0, metavar="N", help="print only the lowest N")
+    s.add_argument(
+        "--definition",
+        choices=("auto", "eq41", "damped"),
+        default="auto",
+        help="auto (default): Eq. 41 or its stationary-frame / harmonic-balance form, damped 1x crossings for "
+        "cross-coupled bearings; eq41; damped (ROSS's definition)",
+    )
     s = add(
         "campbell",
         cmd_campbell,

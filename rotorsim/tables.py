@@ -48,9 +48,31 @@ def whirl_table(modes, frame: str = "rotating") -> Table:
 
 
 def critical_table(critical_speeds) -> Table:
-    """Major critical speeds (rad/s, Eq. 41), numbered from 1."""
-    c = np.asarray(critical_speeds, dtype=float)
-    return {"number": np.arange(1, len(c) + 1), "critical_speed_rad_s": c}
+    """Critical speeds (rad/s), numbered from 1.
+
+    ``critical_speeds`` is an array of speeds (Eq. 41, :func:`~rotorsim.analysis.critical.critical_speeds`)
+    or a :class:`~rotorsim.analysis.critical.CriticalSpeedTable`, whose speeds come once each
+    with their multiplicity, whirl, plane, order and log decrement (empty where not defined).
+    """
+    items = getattr(critical_speeds, "speeds", None)
+    if items is None:
+        c = np.asarray(critical_speeds, dtype=float)
+        return {"number": np.arange(1, len(c) + 1), "critical_speed_rad_s": c}
+
+    def column(name, missing):
+        return np.array([missing if getattr(c, name) is None else getattr(c, name) for c in items])
+
+    return _check(
+        {
+            "number": np.arange(1, len(items) + 1),
+            "critical_speed_rad_s": np.array([c.speed for c in items], dtype=float),
+            "multiplicity": np.array([c.multiplicity for c in items], dtype=int),
+            "whirl": column("whirl", ""),
+            "plane": column("plane", ""),
+            "order": column("order", ""),
+            "log_decrement": np.array([np.nan if c.log_decrement is None else c.log_decrement for c in items], dtype=float),
+        }
+    )
 
 
 def campbell_table(data: dict) -> Table:

@@ -31,6 +31,26 @@ def run_json(capsys, *argv):
     return json.loads(out.out), out.err
 
 
+def assert_same_in_other_units(a, b):
+    """``a`` (rpm keys) and ``b`` (rad/s keys) hold the same values, at any depth of the payload."""
+    if isinstance(a, dict):
+        for key, value in a.items():
+            if key.endswith("_rpm"):
+                other = b[key[:-4] + "_rad_s"]
+                if value is None or other is None:
+                    assert value is other, key
+                    continue
+                np.testing.assert_allclose(np.array(other, dtype=float), np.array(value, dtype=float) / RPM, rtol=1e-9)
+            else:
+                assert_same_in_other_units(value, b[key])
+    elif isinstance(a, list) and any(isinstance(v, (dict, list)) for v in a):
+        assert len(a) == len(b)
+        for x, y in zip(a, b):
+            assert_same_in_other_units(x, y)
+    else:
+        assert json.dumps(b) == json.dumps(a) or np.allclose(np.array(b, float), np.array(a, float))
+
+
 @pytest.mark.parametrize(
     "command",
     [
@@ -47,13 +67,7 @@ def test_si_units_equal_rpm_converted(capsys, command):
     a, _ = run_json(capsys, *rpm)
     b, _ = run_json(capsys, *si, "--units", "si")
     assert not [k for k in b if k.endswith("_rpm")] and not [k for k in a if k.endswith("_rad_s")]
-    for key, value in a.items():
-        if key.endswith("_rpm"):
-            np.testing.assert_allclose(
-                np.array(b[key[:-4] + "_rad_s"], dtype=float), np.array(value, dtype=float) / RPM, rtol=1e-9
-            )
-        else:
-            assert json.dumps(b[key]) == json.dumps(value) or np.allclose(np.array(b[key], float), np.array(value, float))
+    assert_same_in_other_units(a, b)
     for key in b:
         if key.endswith("_hz"):  # "Hz where natural": whirl and critical frequencies
             stem = key.replace("frequencies_hz", "speeds_rad_s")
@@ -88,7 +102,10 @@ def test_csv_of_every_analysis_reads_back_as_the_json(tmp_path, capsys, command,
     df = pd.read_csv(path)
     assert len(df) == rows and column in df.columns
     assert all(
-        re.search(r"_(rpm|m|rad|per_s|hz)$|^(mode|number|direction|unstable|log_decrement)$|log_decrement$", c)
+        re.search(
+            r"_(rpm|m|rad|per_s|hz)$|^(mode|number|direction|unstable|log_decrement|forward_share|multiplicity|whirl|plane|order)$|log_decrement$",
+            c,
+        )
         for c in df.columns
     )
     if command[0] == "whirl":
