@@ -266,7 +266,7 @@ def cmd_critical(args) -> None:
     for name, items in table.also.items():
         rows.append(f"also, {name}: " + (", ".join(f"{u.speed(c.speed):.2f}" for c in items) or "none") + f" {u.name}")
     rows += [f"note: {note}" for note in table.notes]
-    head = f"{scenario.title}: critical speeds ({u.name}), {table.definition}; {table.method}"
+    head = f"{scenario.title}: critical speeds, {table.definition}; {table.method}; speeds in {u.name}"
     if table.convergence is not None:
         head += f", {table.harmonics} harmonic pairs, convergence {table.convergence:.1e}"
     crit = np.array([c.speed for c in table.speeds], dtype=float)

@@ -120,12 +120,25 @@ def test_response_sweep_sparse_matches_dense(general_fine, monkeypatch):
     dense = response_sweep(general_fine, speeds)
     monkeypatch.setattr(_sparse, "SPARSE_MIN_DOF", 0)
     sparse = response_sweep(general_fine, speeds)
+    def close(b, a, name):
+        np.testing.assert_allclose(b, a, rtol=0, atol=1e-9 * np.max(np.abs(a)) if np.any(a) else 0.0, err_msg=name)
+
     for field in dataclasses.fields(dense):
         a, b = getattr(dense, field.name), getattr(sparse, field.name)
-        if field.name in ("nodes", "unbalance_phase"):
+        if field.name in ("nodes", "unbalance_phase", "gravity_2x_phase"):
             continue
-        np.testing.assert_allclose(b, a, rtol=0, atol=1e-9 * np.max(np.abs(a)) if np.any(a) else 0.0, err_msg=field.name)
-    np.testing.assert_allclose(np.cos(sparse.unbalance_phase), np.cos(dense.unbalance_phase), atol=1e-9)
+        if isinstance(a, dict):  # the orders' complex amplitudes
+            assert a.keys() == b.keys(), field.name
+            for order in a:
+                close(b[order], a[order], f"{field.name}[{order}]")
+        elif isinstance(a, np.ndarray):
+            close(b, a, field.name)
+        else:
+            assert a == b, field.name  # method, convergence, harmonics
+    for name in ("unbalance_phase", "gravity_2x_phase"):  # angles: compared where they do not wrap
+        a, b = getattr(dense, name), getattr(sparse, name)
+        np.testing.assert_allclose(np.cos(b), np.cos(a), atol=1e-9, err_msg=name)
+        np.testing.assert_allclose(np.sin(b), np.sin(a), atol=1e-9, err_msg=name)
 
 
 def test_weightless_sweep_skips_only_zero_columns(general_fine):

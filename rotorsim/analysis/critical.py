@@ -177,12 +177,11 @@ def _real_roots(mu: np.ndarray, tol: float = 1e-7):
 
 def _eq41(system: System):
     """Eq. (41) at the system's bearings: (speeds, shape info, complex roots Ω)."""
-    h = system.half
-    mu, vec = scipy.linalg.eig(np.asarray(system.K), np.asarray(system.N))
-    real, cplx = _real_roots(mu)
-    speeds = np.sqrt(mu[real].real)
-    info = [{"whirl": "forward", "plane": _plane(vec[:, i], h)} for i in real]
-    return speeds, info, list(np.sqrt(mu[cplx]))
+    from .modal import undamped_whirl_modes
+
+    speeds, vec, cplx = undamped_whirl_modes(system, 0.0)  # the one solver of Eq. (30), σ = 0
+    info = [{"whirl": "forward", "plane": _plane(vec[:, i], system.half)} for i in range(len(speeds))]
+    return speeds, info, cplx
 
 
 def _eq41_stationary(system: System):

@@ -368,15 +368,44 @@ def undamped_whirl(system: System, whirl_ratio: float) -> np.ndarray:
     K q = Ω² B q with B Hermitian; real positive Ω² are kept.  σ = 0 is Eq. (41).
     The stationary-frame whirl speeds are (1 ± σ) Ω (Eq. 29).
     """
+    return undamped_whirl_modes(system, whirl_ratio)[0]
+
+
+def undamped_whirl_modes(system: System, whirl_ratio: float):
+    """Eq. (30) solved with its mode shapes: (speeds Ω ascending, shapes q_o as columns, complex roots Ω).
+
+    Notes
+    -----
+    With K symmetric (no circulatory stiffness) and positive definite (a supported rotor),
+    B q = ν K q (ν = 1/Ω², B = σ² M − jσ G + N Hermitian) is a Hermitian-definite problem:
+    every root is real by construction and is solved as such. The general solver would leave
+    round-off imaginary parts of the size of the largest root on the small ones of a stiff
+    model (bearings of 1e18 N/m), and a test of realness would drop them. Otherwise (circulatory
+    stiffness, a free rotor) the general solver: real positive roots are those with
+    |Im Ω²| ≤ 1e-7 |Ω²| of that root; the others are returned as complex roots Ω (cross-coupled
+    bearings give such pairs: they are no undamped whirl at ratio σ, however small they are).
+    """
     system.require_isotropic("undamped whirl analysis (Eq. 30)")
     s = float(whirl_ratio)
-    B = s**2 * system.M - 1j * s * system.G + system.N
-    mu = scipy.linalg.eigvals(system.K, B)
-    mu = mu[np.isfinite(mu)]
-    # Real roots only, each judged against its own size: complex pairs (cross-coupled bearings,
-    # circulatory stiffness) are no undamped whirl at ratio σ, however small they are.
-    mu = mu[(np.abs(mu.imag) <= 1e-7 * np.abs(mu)) & (mu.real > 0)].real
-    return np.sort(np.sqrt(mu))
+    B = s**2 * system.M - 1j * s * system.G + system.N if s else np.asarray(system.N)
+    K = np.asarray(system.K)
+    if np.abs(K - K.T).max() <= 1e-12 * np.abs(K).max():
+        try:
+            nu, vec = scipy.linalg.eigh(B, K)
+        except np.linalg.LinAlgError:  # K not positive definite (a free rotor): the general solver
+            pass
+        else:
+            keep = nu > 64 * np.finfo(float).eps * np.abs(nu).max() if nu.size else np.zeros(0, bool)
+            speeds, vec = 1.0 / np.sqrt(nu[keep]), vec[:, keep]
+            order = np.argsort(speeds, kind="stable")
+            return speeds[order], vec[:, order], []
+    mu, vec = scipy.linalg.eig(K, B)
+    finite = np.isfinite(mu)
+    real = finite & (np.abs(mu.imag) <= 1e-7 * np.abs(mu)) & (mu.real > 0)
+    cplx = finite & ~real & (mu.real > 0)
+    speeds, vec = np.sqrt(mu[real].real), vec[:, real]
+    order = np.argsort(speeds, kind="stable")
+    return speeds[order], vec[:, order], list(np.sqrt(mu[cplx]))
 
 
 def lowest_undamped_whirl(system: System, whirl_ratio: float, count: int, *, method: str = "auto") -> np.ndarray:
