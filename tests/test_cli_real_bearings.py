@@ -13,6 +13,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 from rotorsim.analysis.modal import undamped_whirl
 from rotorsim.assembly import assemble
@@ -75,6 +76,7 @@ def test_critical_lists_each_speed_once_with_multiplicity(tmp_path):
     )
 
 
+@pytest.mark.slow  # five CLI runs of Floquet analyses (~60 s); the dispatch is pinned in the default run by test_floquet.py
 def test_every_command_says_its_method_and_convergence():
     whirl = run("whirl", REAL, "--speed", "15000", "--count", "5")
     assert whirl["method"].startswith("Floquet") and whirl["convergence"] <= 1e-9

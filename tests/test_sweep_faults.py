@@ -115,6 +115,7 @@ values = [0.3]
 """
 
 
+@pytest.mark.slow  # a worker process killed and replaced: ~30 s (the raise-or-hang test above stays in the default run)
 def test_a_worker_killed_mid_sweep(tmp_path, client2):
     """SIGKILL a worker while it runs a case: that case runs again elsewhere, every case has one row."""
     sweep = load_sweep(write_sweep(tmp_path, RUNUPS.format(n=6)))
@@ -188,6 +189,7 @@ def _wait_rows(proc, out: Path, rows: int, timeout_s: float = 300.0) -> None:
         time.sleep(0.1)
 
 
+@pytest.mark.slow  # three CLI runs killed, interrupted and resumed: ~60 s
 def test_driver_killed_interrupted_and_resumed(tmp_path):
     """SIGKILL the driver (parts on disk survive), resume and Ctrl-C it, resume to the end."""
     path = write_sweep(tmp_path, RUNUPS.format(n=9))
