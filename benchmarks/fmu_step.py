@@ -10,13 +10,9 @@ Each cell is the median of ``--repeats`` runs of ``--steps`` steps of 1 ms:
 * direct: RotorStepper.step + outputs() in this process;
 * FMU: FMPy's FMU2Slave, per step one setReal of the drive input, doStep, one getReal
   of every output (12 values), the way an importer uses it;
-* solve_ivp: the stepper's per-step solve_ivp path (method="solve_ivp").
+* solve_ivp: the stepper's previous per-step solve_ivp call (method="solve_ivp").
 
-Real-time factor = 1 ms / (wall time per step).  Writes benchmarks/fmu_results.md and
-benchmarks/stepper.json (RESULTS.md's stepper section); ``--direct-only`` measures the
-stepper alone (no FMU build, no FMPy), as benchmarks/run_all.py does.  The aims (issue #12):
-≥ 50× real time for the reduced model in every drive, ≥ 5× for the full model while the
-speed changes (the stepper itself, without the FMU wrapper).
+Real-time factor = 1 ms / (wall time per step).  Writes benchmarks/fmu_results.md.
 """
 
 from __future__ import annotations
@@ -67,6 +63,7 @@ def direct(system, sc, modes, drive, profile, steps, method="exact"):
 
 
 def via_fmu(fmu_path, unzipped, md, modes, drive, profile, steps):
+    """Steps of the FMU built for ``drive`` (the drive is chosen at build time, rotorsim.fmuspec)."""
     from fmpy.fmi2 import FMU2Slave
 
     vr = {v.name: v.valueReference for v in md.modelVariables}
@@ -75,8 +72,10 @@ def via_fmu(fmu_path, unzipped, md, modes, drive, profile, steps):
     s.instantiate()
     s.setupExperiment(startTime=0.0)
     s.setInteger([vr["modes"]], [modes])
-    s.setString([vr["drive"]], [drive])
-    s.setReal([vr["initial_speed"], vr["speed"]], [100.0, 200.0])
+    if drive == "torque":
+        s.setReal([vr["initial_speed"], vr["load_viscous"]], [100.0, 1.0])
+    else:
+        s.setReal([vr["speed"]], [200.0])
     s.enterInitializationMode()
     s.exitInitializationMode()
     t = 0.0
@@ -111,13 +110,15 @@ def main(argv=None) -> int:
     system = assemble(sc.rotor)
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
+        fmus = {}
         if not args.direct_only:
             from fmpy import extract, read_model_description
 
             from rotorsim.fmubuild import build_fmu
 
-            fmu = build_fmu(SCENARIO, Path(tmp) / "Rotor.fmu")
-            md, unzipped = read_model_description(fmu), extract(fmu)
+            for drive in sorted({d for d, _ in DRIVES.values()}):  # one FMU per drive (chosen at build time)
+                fmu = build_fmu(SCENARIO, Path(tmp) / f"Rotor_{drive}.fmu", drive=drive)
+                fmus[drive] = fmu, read_model_description(fmu), extract(fmu)
         for modes in (6, 0):
             for name, (drive, profile) in DRIVES.items():
                 steps = args.steps if modes else max(200, args.steps // 4)
@@ -125,6 +126,7 @@ def main(argv=None) -> int:
                 d = statistics.median(direct(system, sc, modes, drive, profile, steps) for _ in range(args.repeats))
                 f = None
                 if not args.direct_only:
+                    fmu, md, unzipped = fmus[drive]
                     f = statistics.median(via_fmu(fmu, unzipped, md, modes, drive, profile, steps) for _ in range(args.repeats))
                 ivp_steps = max(50, steps // 10)
                 s = statistics.median(

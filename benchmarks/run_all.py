@@ -415,6 +415,12 @@ def render(meta):
         w("")
         L.extend(runup_md.rstrip().splitlines())
         w("")
+    sweep_md = HERE / "sweep.md"  # benchmarks/sweep_throughput.py, run on its own (about 30 min)
+    if sweep_md.exists():
+        w("## Sweeps on Dask (benchmarks/sweep_throughput.py)")
+        w("")
+        L.extend(sweep_md.read_text().rstrip().splitlines())
+        w("")
     w("## Files")
     w("")
     w(
@@ -423,6 +429,11 @@ def render(meta):
         "`scaling.json`, `runup.json` / `runup.md`, `stepper.json`. The equivalence of the fast (sparse) paths with the "
         "dense ones is pinned by `tests/test_perf_equivalence.py`, every fast time-domain propagator against solve_ivp by "
         "`tests/test_time_domain_propagators.py`."
+    )
+    w("")
+    w(
+        "The standalone FMU (the rotor compiled to C) against the pythonfmu FMU, `simulate()` and the matvec floor: "
+        "[standalone_results.md](standalone_results.md) (`python benchmarks/standalone_fmu.py`, its own run)."
     )
     (HERE / "RESULTS.md").write_text("\n".join(L) + "\n")
 

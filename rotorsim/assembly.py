@@ -12,10 +12,10 @@ import numpy as np
 import scipy.linalg
 import scipy.sparse
 
-from .elements.bearing import rotating_coefficients, split_isotropic
+from .elements.bearing import bearing_blocks, with_bearings_at  # noqa: F401  (with_bearings_at: re-exported)
 from .elements.disk import disk_mass_load, disk_matrices, disk_unbalance
-from .elements.shaft import shaft_matrices
-from .model import Bearing, ModelError, Rotor
+from .elements.shaft import deflection, shaft_matrices
+from .model import ModelError, Rotor
 from .system import System
 
 #: Limit on the eigenvalue spread of K q = λ M q (see :func:`conditioning`) beyond which
@@ -84,12 +84,15 @@ class _Triplets:
         return A
 
 
-def assemble(rotor: Rotor) -> System:
+def assemble(rotor: Rotor, bearing_speed: float | None = None) -> System:
     """Assemble M, C, G, K, D, N, H of Eq. (25) and the load vectors of a rotor.
 
     The element matrices are scattered into sparse matrices (O(n) memory and time for n
     finite elements); identical finite elements (the pieces of a subdivided element) are
-    computed once.
+    computed once.  Bearings tabulated against speed enter C, K, D at ``bearing_speed``
+    (rad/s; default the start of the latest-starting table), each clipped to its table:
+    analyses at a speed Ω take :meth:`System.at_speed`, the time domain the bearings at the
+    current speed (``System.bearing_blocks`` records what was added).
     """
     _check(rotor)
     options = rotor.options
@@ -133,19 +136,21 @@ def assemble(rotor: Rotor) -> System:
         L_Y[idx] += ly
         L_Z[idx] += lz
 
-    bearing_dofs, bearing_dev, bearing_blocks = [], [], []
+    tables = [b for b in rotor.bearings if b.is_speed_dependent]
+    if tables and bearing_speed is None:
+        bearing_speed = max(b.speeds[0] for b in tables)
+    elif not tables:
+        bearing_speed = None
+    bearing_dofs, bearing_dev, blocks = [], [], []
     for bearing in rotor.bearings:
         idx = node_dofs(station_fe_node[bearing.node - 1], n_fe)[[0, 2]]
-        K_iso, C_iso, K_dev, C_dev = split_isotropic(bearing)
-        # Eq. (24) on the isotropic part; the rest is periodic in θ and left to the simulator.
-        iso = Bearing.isotropic(bearing.node, K_iso[0, 0], C_iso[0, 0], K_iso[0, 1], C_iso[0, 1])
-        Cb, Kb, Db = rotating_coefficients(iso)
+        Cb, Kb, Db, K_dev, C_dev = bearing_blocks(bearing, bearing_speed)
         T["C"].add(idx, Cb)
         T["K"].add(idx, Kb)
         T["D"].add(idx, Db)
         bearing_dofs.append(idx)
         bearing_dev.append((K_dev, C_dev))
-        bearing_blocks.append((Cb, Kb, Db))
+        blocks.append((Cb, Kb, Db))
 
     S = {name: T[name].matrix(ndof) for name in names}
     K = S["K"] + S["K_hyst"] if options.hysteresis == "paper" else S["K"]
@@ -172,7 +177,8 @@ def assemble(rotor: Rotor) -> System:
         bearing_deviatoric=tuple(bearing_dev),
         polar_inertia=float(np.sum(_polar(rotor))),
         rotor=rotor,
-        bearing_blocks=tuple(bearing_blocks),
+        bearing_blocks=tuple(blocks),
+        bearing_speed=None if bearing_speed is None else float(bearing_speed),
     )
     _warn_if_ill_conditioned(system)
     return system
@@ -204,7 +210,7 @@ def free_rigid_body_modes(system: System) -> np.ndarray:
     G = np.zeros((4, 4))
     for bearing, dofs in zip(system.bearings, system.bearing_dofs):
         Rb = R[dofs]  # rows (Y, Z) at the bearing
-        G += Rb.T @ np.diag([abs(bearing.kyy), abs(bearing.kzz)]) @ Rb
+        G += Rb.T @ np.diag([np.max(np.abs(bearing.kyy)), np.max(np.abs(bearing.kzz))]) @ Rb
     lam, vec = np.linalg.eigh(G)
     free = lam <= 1e-12 * max(lam[-1], 0.0)
     return R @ vec[:, free]
@@ -360,3 +366,24 @@ def _polar(rotor: Rotor) -> list[float]:
     out = [d.Ix for d in rotor.disks]
     out += [e.material.density * (e.Iy + e.Iz) * e.length for e in rotor.elements]
     return out
+
+
+def deflected_shape(system: System, q: np.ndarray, points_per_element: int = 8) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Axial positions x (m) and translations Y(x), Z(x) along the shaft for system DOFs ``q``.
+
+    ``q`` are physical DOFs (for a reduced system, map ξ through ``system.basis`` first);
+    real or complex.  Each finite element is sampled at ``points_per_element`` + 1 points
+    with its own shape functions (:func:`rotorsim.elements.shaft.deflection`), the shared
+    end points once.
+    """
+    fe_elements = [fe for element in system.rotor.elements for fe in element.split()]
+    n_fe = system.n_fe_nodes
+    xi = np.linspace(0.0, 1.0, points_per_element + 1)
+    xs, ys, zs = [system.node_x[:1]], [], []
+    for e, element in enumerate(fe_elements):
+        y, z = deflection(element, system.rotor.options, q[element_dofs(e, n_fe)], xi)
+        first = 0 if e == 0 else 1
+        xs.append(system.node_x[e] + xi[1:] * element.length)
+        ys.append(y[first:])
+        zs.append(z[first:])
+    return np.concatenate(xs), np.concatenate(ys), np.concatenate(zs)

@@ -1,6 +1,6 @@
 """The rotor FMU's interface: one list of variables for every FMU rotorsim builds.
 
-Both the pythonfmu FMU (``fmu/rotorsim_rotor.py``) and the standalone compiled FMU
+Both the Python FMU (``rotorsim/fmu/rotorsim_rotor.py``) and the standalone compiled FMU
 take their variables from :func:`variables`, so that an importer can swap one for the
 other: the same names, value references (their order here), types, causalities,
 variabilities, start values, units and descriptions.  The list depends only on the

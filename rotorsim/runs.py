@@ -10,6 +10,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from .assembly import assemble
+from .orders import order_summary
 from .results import SimulationResult
 from .scenario import Scenario, run_settings
 from .simulate import Progress, simulate
@@ -19,6 +20,9 @@ from .system import System
 def run_summary(result: SimulationResult) -> dict:
     """The summary of a run: what ``--json`` prints and the log's final metadata record holds.
 
+    ``peaks`` are the raw stationary radii (static sag and transients included,
+    :meth:`SimulationResult.peaks`); ``orders`` holds the tracking window and the 1× and
+    2× order-tracked peaks per node (amplitude, speed, phase; :func:`rotorsim.orders.order_summary`).
     ``integration`` says how the run was integrated: the modes per plane actually used (also
     when ``modes = "auto"`` chose them), the solve_ivp method where solve_ivp ran, and per
     stretch of time the propagator picked (docs/time-integration.md).
@@ -29,6 +33,7 @@ def run_summary(result: SimulationResult) -> dict:
         "samples": result.samples,
         "t_end_s": float(result.t[-1]) if result.samples else 0.0,
         "peaks": result.peaks(),
+        "orders": order_summary(result),
         "message": result.message,
         "integration": {
             "modes": info.get("modes"),

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import sys
 import tomllib
 import warnings
 from dataclasses import dataclass, field
@@ -27,8 +28,8 @@ class ScenarioError(ValueError):
         super().__init__(f"{file}: {key}: {problem}" if key else f"{file}: {problem}")
 
 
-# Key specs: name -> (kind, limit, default, unit/description).  kinds: "float", "int",
-# "bool", "str", "vec2", "vec4", "table"; limits: ">0", ">=0", "any", a tuple of choices, or None.
+# Key specs: name -> (kind, limit, default, unit/description).  kinds: "float", "floats" (a number
+# or a list of numbers), "int", "bool", "str", "vec2", "vec4", "table"; limits: ">0", ">=0", "any", a tuple of choices, or None.
 _REQ = object()
 
 SCHEMA: dict[str, dict[str, tuple]] = {
@@ -72,18 +73,20 @@ SCHEMA: dict[str, dict[str, tuple]] = {
     },
     "bearing": {
         "node": ("int", ">0", _REQ, "1-based node"),
-        "k": ("float", ">=0", None, "N/m, isotropic stiffness (Eq. 24)"),
-        "c": ("float", ">=0", None, "N s/m, isotropic damping"),
-        "k_yz": ("float", "any", None, "N/m, cross-coupled stiffness (k_zy = -k_yz)"),
-        "c_yz": ("float", "any", None, "N s/m, cross-coupled damping"),
-        "kyy": ("float", ">=0", None, "N/m, stationary frame"),
-        "kzz": ("float", ">=0", None, "N/m"),
-        "kyz": ("float", "any", None, "N/m"),
-        "kzy": ("float", "any", None, "N/m"),
-        "cyy": ("float", ">=0", None, "N s/m"),
-        "czz": ("float", ">=0", None, "N s/m"),
-        "cyz": ("float", "any", None, "N s/m"),
-        "czy": ("float", "any", None, "N s/m"),
+        "k": ("floats", ">=0", None, "N/m, isotropic stiffness (Eq. 24)"),
+        "c": ("floats", ">=0", None, "N s/m, isotropic damping"),
+        "k_yz": ("floats", "any", None, "N/m, cross-coupled stiffness (k_zy = -k_yz)"),
+        "c_yz": ("floats", "any", None, "N s/m, cross-coupled damping"),
+        "kyy": ("floats", ">=0", None, "N/m, stationary frame"),
+        "kzz": ("floats", ">=0", None, "N/m"),
+        "kyz": ("floats", "any", None, "N/m"),
+        "kzy": ("floats", "any", None, "N/m"),
+        "cyy": ("floats", ">=0", None, "N s/m"),
+        "czz": ("floats", ">=0", None, "N s/m"),
+        "cyz": ("floats", "any", None, "N s/m"),
+        "czy": ("floats", "any", None, "N s/m"),
+        "speeds_rpm": ("floats", ">=0", None, "rpm, speeds of a coefficient table (then lists, one value per speed)"),
+        "extrapolation": ("str", ("error", "hold", "linear"), "error", "outside the table: refuse, hold, extend"),
     },
     "loads": {
         "gravity": ("vec2", "any", (-9.80665, 0.0), "m/s2, stationary (g_y, g_z); [0, 0] for none"),
@@ -96,6 +99,9 @@ SCHEMA: dict[str, dict[str, tuple]] = {
 #: elements assemble, give their lowest modes and a reduced run-up in a few hundred MB); the
 #: analyses of every mode (dense eigenvalue problems, O((8 n)^3)) are for small meshes only.
 MAX_FINITE_ELEMENTS = 20000
+
+#: Deepest nesting of tables and arrays accepted (the format itself needs 4: simulation.table[i][j]).
+MAX_NESTING = 16
 
 _TOP = ("title", "description", "model", "materials", "elements", "disks", "bearings", "loads", "simulation", "fmu")
 
@@ -160,6 +166,12 @@ class _Reader:
             return raw
         if kind == "table":
             return raw
+        if kind == "floats":
+            if isinstance(raw, list):
+                if not raw:
+                    raise bad("must be a number or a non-empty list of numbers, got []")
+                return tuple(self.value("float", limit, v, f"{key}[{i}]", unit) for i, v in enumerate(raw, start=1))
+            return self.value("float", limit, raw, key, unit)
         if kind in ("vec2", "vec4"):
             n = 2 if kind == "vec2" else 4
             if not isinstance(raw, list) or len(raw) != n:
@@ -174,6 +186,13 @@ class _Reader:
             raise bad(f"must be finite, got an integer of {len(str(abs(raw)))} digits") from None
         if not math.isfinite(x):
             raise bad(f"must be finite, got {raw!r}")
+        if x != 0.0 and abs(x) < sys.float_info.min:
+            # Subnormal: a few significant bits at most; products with it underflow to 0 and
+            # the model comes out singular far from this key.
+            least = (
+                f"at least {sys.float_info.min:.3g}" if limit == ">0" else f"0 or at least {sys.float_info.min:.3g} in magnitude"
+            )
+            raise bad(f"must be {least} (a subnormal number has lost its precision), got {raw!r}")
         if limit == ">0" and not x > 0:
             raise bad(f"must be > 0, got {raw!r}")
         if limit == ">=0" and not x >= 0:
@@ -219,6 +238,13 @@ def loads(text: str, file: str = "<scenario>") -> Scenario:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(file, "", f"is not valid TOML: {exc}") from None
+    except RecursionError:  # the parser recurses once per level of arrays or inline tables
+        raise ScenarioError(
+            file,
+            "",
+            f"is nested too deeply for the TOML parser (hundreds of arrays or tables inside one another); at most {MAX_NESTING} levels",
+        ) from None
+    _check_nesting(rd, data)
     unknown = [k for k in data if k not in _TOP]
     if unknown:
         raise rd.error(unknown[0], f"unknown top-level key; allowed: {', '.join(_TOP)}")
@@ -339,16 +365,30 @@ def loads(text: str, file: str = "<scenario>") -> Scenario:
         full = [k for k in ("kyy", "kzz", "kyz", "kzy", "cyy", "czz", "cyz", "czy") if f[k] is not None]
         if iso and full:
             raise rd.error(f"{key}.{full[0]}", "mixes the isotropic form (k, c, k_yz, c_yz) with the general one")
+        speeds = f["speeds_rpm"]
+        table = {"extrapolation": f["extrapolation"]}
+        if speeds is not None:
+            speeds = speeds if isinstance(speeds, tuple) else (speeds,)
+            if any(b <= a for a, b in zip(speeds, speeds[1:])):
+                raise rd.error(f"{key}.speeds_rpm", f"must increase strictly (rpm), got {list(speeds)}")
+            table["speeds"] = tuple(v * math.pi / 30.0 for v in speeds)
+        for name in iso + full:
+            if isinstance(f[name], tuple):
+                if speeds is None:
+                    raise rd.error(f"{key}.{name}", "is a list, which needs speeds_rpm (one value per speed)")
+                if len(f[name]) != len(speeds):
+                    raise rd.error(f"{key}.{name}", f"has {len(f[name])} values for {len(speeds)} speeds_rpm; give one per speed")
         if full:
             missing = [k for k in ("kyy", "kzz") if f[k] is None]
             if missing:
                 raise rd.error(f"{key}.{missing[0]}", "missing; the general form needs at least kyy and kzz (N/m)")
-            g = {k: (f[k] or 0.0) for k in ("kyy", "kzz", "kyz", "kzy", "cyy", "czz", "cyz", "czy")}
-            bearings.append(Bearing(node=f["node"], **g))
+            g = {k: (0.0 if f[k] is None else f[k]) for k in ("kyy", "kzz", "kyz", "kzy", "cyy", "czz", "cyz", "czy")}
+            bearings.append(Bearing(node=f["node"], **g, **table))
         else:
             if f["k"] is None:
                 raise rd.error(f"{key}.k", "missing; give k (N/m) or the general kyy, kzz, ...")
-            bearings.append(Bearing.isotropic(f["node"], f["k"], f["c"] or 0.0, f["k_yz"] or 0.0, f["c_yz"] or 0.0))
+            zero = lambda x: 0.0 if x is None else x  # noqa: E731
+            bearings.append(Bearing.isotropic(f["node"], f["k"], zero(f["c"]), zero(f["k_yz"]), zero(f["c_yz"]), **table))
     nodes = [b.node for b in bearings]
     dup = sorted({n for n in nodes if nodes.count(n) > 1})
     if dup:
@@ -373,6 +413,24 @@ def loads(text: str, file: str = "<scenario>") -> Scenario:
         simulation=data.get("simulation", {}),
         fmu=data.get("fmu", {}),
     )
+
+
+def _check_nesting(rd: _Reader, data: dict) -> None:
+    """Refuse tables and arrays nested beyond MAX_NESTING (walked without recursion)."""
+    stack: list[tuple[Any, str, int]] = [(data, "", 0)]
+    while stack:
+        value, key, depth = stack.pop()
+        if isinstance(value, dict):
+            children = [(f"{key}.{k}" if key else str(k), v) for k, v in value.items()]
+        elif isinstance(value, list):
+            children = [(f"{key}[{i}]", v) for i, v in enumerate(value, start=1)]
+        else:
+            continue
+        if depth >= MAX_NESTING:
+            raise rd.error(
+                key, f"tables and arrays are nested more than {MAX_NESTING} levels deep here; scenarios need at most 4"
+            )
+        stack.extend((v, k, depth + 1) for k, v in children)
 
 
 def _check_node(rd: _Reader, key: str, node: int, n_nodes: int) -> None:
@@ -435,7 +493,7 @@ def _check_matrices(rd: _Reader, rotor: Rotor, element_keys: list[str]) -> None:
                      for e, k in zip(rotor.elements, element_keys)]  # fmt: skip
             sizes += [(max(d.mass, d.Ix, d.Iy, d.Iz, abs(d.Iyz), *(f64(d.mass) * abs(x) for x in d.eccentricity)), f"disks[{i}]")
                       for i, d in enumerate(rotor.disks, start=1)]  # fmt: skip
-            sizes += [(max(abs(v) for v in (b.kyy, b.kzz, b.kyz, b.kzy, b.cyy, b.czz, b.cyz, b.czy)), f"bearings[{i}]")
+            sizes += [(b.largest_coefficient(), f"bearings[{i}]")
                       for i, b in enumerate(rotor.bearings, start=1)]  # fmt: skip
             return max(sizes, key=lambda sk: sk[0] if sk[0] == sk[0] else np.inf)[1]
 
@@ -580,6 +638,12 @@ def run_settings(scenario: Scenario) -> RunSettings:
             f"duration x sample_rate gives {f['duration'] * f['sample_rate']:.3g} samples; at most {MAX_SAMPLES:.0e} "
             "(they are held in memory)",
         )
+    if f["duration"] * f["sample_rate"] < 1.0:
+        raise rd.error(
+            "simulation.duration",
+            f"is shorter than one sample period (1/sample_rate = {1.0 / f['sample_rate']:.6g} s), got {f['duration']!r} s: "
+            "the run would have a single sample",
+        )
     if f["duration"] / f["segment"] > MAX_SEGMENTS:
         which = "segment" if "segment" in sim else "duration"
         raise rd.error(
@@ -597,7 +661,14 @@ def run_settings(scenario: Scenario) -> RunSettings:
     elif profile == "ramp":
         start, stop = need("start_rpm"), need("stop_rpm")
         acc = f["acceleration_rpm_per_s"] or abs(stop - start) / f["duration"]
-        kin = SpeedTable.ramp(start * rpm, stop * rpm, max(acc, 1e-300) * rpm)
+        try:
+            kin = SpeedTable.ramp(start * rpm, stop * rpm, max(acc, 1e-300) * rpm)
+        except ValueError:  # a ramp so steep that its time underflows to 0
+            key = "acceleration_rpm_per_s" if f["acceleration_rpm_per_s"] is not None else "stop_rpm"
+            raise rd.error(
+                f"simulation.{key}",
+                f"a ramp from {start!r} to {stop!r} rpm at {acc!r} rpm/s takes no representable time; use a constant profile",
+            ) from None
     elif profile == "table":
         if raw_table is None:
             raise rd.error("simulation.table", "missing; required by profile = 'table' as [[t_s, rpm], ...]")

@@ -21,7 +21,7 @@ from .results import NodeMotion, SimulationResult
 from .system import System
 from .timedomain import choice
 from .timedomain.equations import Coordinates, rotating_loads, stationary_loads
-from .timedomain.model import TimeDomainModel, spin_velocity
+from .timedomain.model import REFRESH, TimeDomainModel, spin_velocity
 from .timedomain.output import OutputMap, load_coefficients
 from .timedomain.propagators import MAX_SUBSTEPS, Augmented, Ramp, SpeedInterpolated, TooStiff, Torque, weighted_max
 from .timedomain.settings import METHODS, STANDARD_GRAVITY, Force, Loads, SimulationError, SolverSettings
@@ -62,7 +62,7 @@ def simulate(
     initial_state: tuple[np.ndarray, np.ndarray] | None = None,
     amplitude_limit: float = 0.01,
     nodes: Sequence[int] | None = None,
-    refresh: float = 0.25,
+    refresh: float = REFRESH,
     progress: Callable[[Progress], None] | None = None,
     sink: Callable[[SimulationResult], None] | None = None,
 ) -> SimulationResult:

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse
 
+from .elements.bearing import with_bearings_at
 from .model import Bearing, Rotor
 
 #: The matrices of Eq. (25) (and H, K_loss) a System holds, sparse inside.
@@ -112,6 +113,10 @@ class System:
     basis : ndarray or None
         For a reduced system (Eqs. 33-34), the transformation φ with q = φ ξ; the
         matrices then act on ξ.
+    bearing_speed : float or None
+        Spin speed Ω (rad/s) at which bearings tabulated against speed are evaluated in
+        C, K, D and ``bearing_deviatoric`` (each clipped to its own table); None when every
+        bearing is constant.  Analyses at a speed use :meth:`at_speed`.
     """
 
     M: np.ndarray = _Matrix()
@@ -136,6 +141,7 @@ class System:
     rotor: Rotor
     basis: np.ndarray | None = None
     bearing_blocks: tuple[tuple[np.ndarray, np.ndarray, np.ndarray], ...] | None = None
+    bearing_speed: float | None = None
 
     @property
     def sparse(self) -> SparseView:
@@ -144,6 +150,12 @@ class System:
         if view is None:
             view = self.__dict__["_sparse_view"] = SparseView(self)
         return view
+
+    def at_speed(self, speed: float) -> System:
+        """This system with its speed-dependent bearings evaluated at Ω (rad/s); itself if none are."""
+        if self.bearing_speed is None or speed == self.bearing_speed:
+            return self
+        return with_bearings_at(self, speed)
 
     @property
     def has_loss(self) -> bool:
@@ -170,8 +182,8 @@ class System:
         if bad:
             raise ValueError(
                 f"{analysis} needs isotropic bearings (kyy = kzz, kzy = -kyz, same for c): the bearings at "
-                f"nodes {bad} are anisotropic, which makes the rotating-frame coefficients periodic. Use the "
-                "time-domain simulator (rotorsim simulate) for this rotor."
+                f"nodes {bad} are anisotropic, which makes the rotating-frame coefficients periodic. The "
+                "analyses of rotorsim.analysis.method (and the CLI) pick the stationary-frame or Floquet formulation."
             )
 
     def damping(self, speed: float) -> np.ndarray:

@@ -100,6 +100,12 @@ def test_cli_simulate_out_and_replay_json(tmp_path):
     summary = json.loads(proc.stdout)
     assert summary["status"] == "ok" and summary["samples"] == 4001 and summary["t_end_s"] == 2.0
     assert [p["node"] for p in summary["peaks"]] == [1, 4, 8]
+    # How it was integrated (docs/time-integration.md §4): the ramp by Magnus maps on the reduced model.
+    how = summary["integration"]
+    assert how["modes"] == 6 and how["method"] == "auto"
+    assert {s["propagator"] for s in how["stretches"]} == {"magnus"}
+    assert {s["model"] for s in how["stretches"]} == {"6 modes/plane"}
+    assert how["stretches"][0]["t_start_s"] == 0.0 and how["stretches"][-1]["t_end_s"] == 2.0
     rep = subprocess.run([sys.executable, "-m", "rotorsim.cli", "replay", str(log), "--json"], capture_output=True, text=True)
     info = json.loads(rep.stdout)
     assert info["status"] == "ok" and info["samples"] == 4001 and info["complete"]

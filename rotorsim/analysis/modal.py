@@ -13,6 +13,9 @@ from scipy.optimize import linear_sum_assignment
 from ..system import System
 from ._sparse import sparse_matrices, start_vector, symmetric_factor, symmetric_negative_pivots, use_sparse
 
+#: The formulation of this module's analyses (rotorsim.analysis.method dispatches on it).
+ROTATING_LTI = "rotating-frame LTI"
+
 
 @dataclass(frozen=True)
 class Modes:
@@ -120,6 +123,7 @@ def whirl(system: System, speed: float, *, min_ratio: float = 1e-9, include_real
     critical speeds, overdamped motion) are not whirl modes and are dropped unless
     ``include_real``; see :func:`rotorsim.analysis.stability.growth_rate` for stability.
     """
+    system = system.at_speed(speed)
     system.require_isotropic("whirl speed analysis")
     lam, q = state_eigenvalues(system, speed)
     return _modes(system, speed, lam, q, min_ratio, include_real)
@@ -184,6 +188,7 @@ def lowest_modes(
     the real axis (|λ| beyond that radius) are therefore not among its real roots
     (``include_real``), unlike the dense path.
     """
+    system = system.at_speed(speed)
     system.require_isotropic("whirl speed analysis")
     count = int(count)
     if count < 1:
@@ -289,6 +294,10 @@ def campbell(system: System, speeds: np.ndarray, n_modes: int = 8) -> dict:
     −2πδ/ω_r), and ``speed_rad_s``.
     """
     speeds = np.asarray(speeds, dtype=float)
+    if not system.is_isotropic:
+        # The rotating-frame LTI only; rotorsim.analysis.method.campbell dispatches on the
+        # formulation (this module does not import that one: it imports this).
+        raise ValueError("modal.campbell needs isotropic bearings (rotating-frame LTI); use rotorsim.analysis.method.campbell")
     rot = np.full((len(speeds), n_modes), np.nan)
     stat = np.full_like(rot, np.nan)
     logd = np.full_like(rot, np.nan)
@@ -341,7 +350,16 @@ def campbell(system: System, speeds: np.ndarray, n_modes: int = 8) -> dict:
         modes, m, fp, sp, fm, sm = candidates(speeds[0])
         record(0, modes, *match(*first, fp, sp, fm, sm), fp, sp, fm, sm)
         # Keep the column order of the tracked branches.
-    return {"speed_rad_s": speeds, "rotating_rad_s": rot, "stationary_rad_s": stat, "log_decrements": logd}
+    return {
+        "speed_rad_s": speeds,
+        "rotating_rad_s": rot,
+        "stationary_rad_s": stat,
+        "log_decrements": logd,
+        "method": ROTATING_LTI,
+        "convergence": None,
+        "tracking": "mode shapes (MAC) followed from speed to speed",
+        "log_decrement_frame": "rotating",
+    }
 
 
 def undamped_whirl(system: System, whirl_ratio: float) -> np.ndarray:
@@ -353,14 +371,44 @@ def undamped_whirl(system: System, whirl_ratio: float) -> np.ndarray:
     K q = Ω² B q with B Hermitian; real positive Ω² are kept.  σ = 0 is Eq. (41).
     The stationary-frame whirl speeds are (1 ± σ) Ω (Eq. 29).
     """
+    return undamped_whirl_modes(system, whirl_ratio)[0]
+
+
+def undamped_whirl_modes(system: System, whirl_ratio: float):
+    """Eq. (30) solved with its mode shapes: (speeds Ω ascending, shapes q_o as columns, complex roots Ω).
+
+    Notes
+    -----
+    With K symmetric (no circulatory stiffness) and positive definite (a supported rotor),
+    B q = ν K q (ν = 1/Ω², B = σ² M − jσ G + N Hermitian) is a Hermitian-definite problem:
+    every root is real by construction and is solved as such. The general solver would leave
+    round-off imaginary parts of the size of the largest root on the small ones of a stiff
+    model (bearings of 1e18 N/m), and a test of realness would drop them. Otherwise (circulatory
+    stiffness, a free rotor) the general solver: real positive roots are those with
+    |Im Ω²| ≤ 1e-7 |Ω²| of that root; the others are returned as complex roots Ω (cross-coupled
+    bearings give such pairs: they are no undamped whirl at ratio σ, however small they are).
+    """
     system.require_isotropic("undamped whirl analysis (Eq. 30)")
     s = float(whirl_ratio)
-    B = s**2 * system.M - 1j * s * system.G + system.N
-    mu = scipy.linalg.eigvals(system.K, B)
-    mu = mu[np.isfinite(mu)]
-    scale = np.abs(mu).max() if mu.size else 1.0
-    mu = mu[(np.abs(mu.imag) <= 1e-8 * scale) & (mu.real > 0)].real
-    return np.sort(np.sqrt(mu))
+    B = s**2 * system.M - 1j * s * system.G + system.N if s else np.asarray(system.N)
+    K = np.asarray(system.K)
+    if np.abs(K - K.T).max() <= 1e-12 * np.abs(K).max():
+        try:
+            nu, vec = scipy.linalg.eigh(B, K)
+        except np.linalg.LinAlgError:  # K not positive definite (a free rotor): the general solver
+            pass
+        else:
+            keep = nu > 64 * np.finfo(float).eps * np.abs(nu).max() if nu.size else np.zeros(0, bool)
+            speeds, vec = 1.0 / np.sqrt(nu[keep]), vec[:, keep]
+            order = np.argsort(speeds, kind="stable")
+            return speeds[order], vec[:, order], []
+    mu, vec = scipy.linalg.eig(K, B)
+    finite = np.isfinite(mu)
+    real = finite & (np.abs(mu.imag) <= 1e-7 * np.abs(mu)) & (mu.real > 0)
+    cplx = finite & ~real & (mu.real > 0)
+    speeds, vec = np.sqrt(mu[real].real), vec[:, real]
+    order = np.argsort(speeds, kind="stable")
+    return speeds[order], vec[:, order], list(np.sqrt(mu[cplx]))
 
 
 def lowest_undamped_whirl(system: System, whirl_ratio: float, count: int, *, method: str = "auto") -> np.ndarray:

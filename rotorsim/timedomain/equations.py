@@ -20,7 +20,7 @@ import scipy.linalg
 import scipy.sparse
 import scipy.sparse.linalg
 
-from ..elements.bearing import J2, is_speed_dependent, split_isotropic
+from ..elements.bearing import J2, bearing_blocks, is_speed_dependent, split_isotropic
 from ..system import System
 
 
@@ -59,7 +59,7 @@ def bearing_change(term: BearingTerm, speed: float) -> tuple[np.ndarray, np.ndar
 def _assembled_blocks(system: System):
     if system.bearing_blocks is not None:
         return system.bearing_blocks
-    return tuple(rotating_blocks(b, None)[:3] for b in system.bearings)
+    return tuple(bearing_blocks(b, system.bearing_speed)[:3] for b in system.bearings)
 
 
 def full_stiffness(system: System, speed: float):

@@ -22,6 +22,11 @@ from . import choice
 from .equations import Coordinates, full_stiffness, rotating_blocks, rotating_loads, stationary_loads
 from .settings import IVP_METHODS, Loads, SolverSettings
 
+#: The reduced model's basis is rebuilt when |Ω − Ω_basis| > REFRESH × max(|Ω_basis|, REFRESH_FLOOR)
+#: (Eq. 35 holds in between); the defaults of both drivers and of the standalone FMU.
+REFRESH = 0.25
+REFRESH_FLOOR = 1000 * math.pi / 30  # rad/s (1000 rpm)
+
 
 class TimeDomainModel:
     """The rotor of a run in the integrated coordinates.
@@ -50,7 +55,7 @@ class TimeDomainModel:
         modes: int = 0,
         loads: Loads = Loads(),
         solver: SolverSettings = SolverSettings(),
-        refresh: float = 0.25,
+        refresh: float = REFRESH,
         polar_inertia: float | None = None,
         unbalance_scale: float = 1.0,
     ):
@@ -93,7 +98,7 @@ class TimeDomainModel:
                 self.coords = Coordinates(self.system, None, 0.0, self.force_dofs)
             return self.coords
         c = self.coords
-        scale = max(abs(c.speed), 1000 * math.pi / 30) if c is not None else 0.0
+        scale = max(abs(c.speed), REFRESH_FLOOR) if c is not None else 0.0
         if c is None or abs(speed - c.speed) > self.refresh * scale:
             self.coords = Coordinates(self.system, modal_basis(self.system, speed, self.modes), speed, self.force_dofs)
         return self.coords

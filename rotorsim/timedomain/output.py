@@ -86,7 +86,8 @@ class OutputMap:
         self.Ar = None if R is None else (R[re] + 1j * R[im]).T.copy()  # (n_coef, r)
         self.bearings = s.bearings
         self.varying = any(is_speed_dependent(b) for b in s.bearings)
-        self.coef = bearing_coefficients(s.bearings, None) if self.bearings else np.zeros((4, 0), dtype=complex)
+        # At the assembly's bearing speed (only constant bearings use these; tabulated ones are taken at Ω).
+        self.coef = bearing_coefficients(s.bearings, s.bearing_speed) if self.bearings else np.zeros((4, 0), dtype=complex)
         #: True if every bearing's coefficients commute with rotations (b_K = b_C = 0 at every speed).
         self.isotropic = all(b.is_isotropic for b in s.bearings) and not np.any(self.coef[[1, 3]])
 
