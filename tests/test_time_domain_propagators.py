@@ -15,7 +15,8 @@ term (a missing Ω̇ H q is ~1e-3, an interpolation in speed off by one step ~1e
 - simulate(), torque drive with friction, viscous and quadratic load torques;
 - RotorStepper: a held ramp, an acceleration input that changes at every step, a staircase
   of held speeds, a torque that changes once, against its own per-step solve_ivp path;
-- the error control: tightening rtol tightens the result, within the requested order.
+- the error control: tightening rtol tightens the result, within the requested order;
+- the spin of a torque drive from rest (Coulomb friction) against the closed form.
 """
 
 from __future__ import annotations
@@ -191,3 +192,22 @@ def test_a_force_given_as_a_function_takes_solve_ivp_and_equals_the_held_force(r
     assert {s["propagator"] for s in general.info["stretches"]} == {"solve_ivp"}
     assert {s["propagator"] for s in held.info["stretches"]} == {"magnus"}
     _compare(held, general, 1e-7)
+
+
+def test_coulomb_friction_at_rest_against_the_closed_form():
+    """From rest a drive torque T above the friction T_0 accelerates at (T − T_0)/Ip (closed form,
+    constant while no other load acts: RK4 of the spin is then exact); below T_0 the rotor stays
+    at rest; the batch drive (profiles.TorqueDrive), the step maps' spin (Torque) and its array
+    form agree."""
+    from rotorsim.profiles import friction_torque
+    from rotorsim.timedomain.propagators import Torque
+
+    Ip, h = 0.05, 1e-3
+    for T, T0 in ((900.0, 20.0), (-900.0, 20.0), (10.0, 20.0), (-10.0, 20.0)):
+        a = np.sign(T) * max(abs(T) - T0, 0.0) / Ip
+        assert TorqueDrive(T, load_torque=T0).torque(0.0, 0.0) / Ip == pytest.approx(a, rel=1e-15, abs=0.0)
+        speed, angle = Torque(T, Ip, T0).advance(0.0, h, 1)
+        assert speed == pytest.approx(a * h, rel=1e-13, abs=0.0) and angle == pytest.approx(0.5 * a * h * h, rel=1e-13, abs=0.0)
+        assert Torque(T, Ip, T0).acceleration(np.array([0.0]))[0] == pytest.approx(a, rel=1e-15, abs=0.0)
+    speeds = np.array([-3.0, 0.0, 2.0])
+    assert np.array_equal(friction_torque(20.0, speeds, 5.0), [-20.0, 5.0, 20.0])
