@@ -42,7 +42,7 @@ from mcap.exceptions import EndOfFile
 from mcap.records import Message
 from mcap.stream_reader import StreamReader
 
-import rotorsim.simulate as simulate_module
+import rotorsim.timedomain.model as integrator_module  # where simulate()'s solve_ivp is called
 from rotorsim import mcaplog, safeio
 from rotorsim.assembly import assemble
 from rotorsim.model import Bearing
@@ -66,6 +66,8 @@ RECOVERED_FILES = 23
 
 # A constant-speed run of the general rotor with unbalance and gravity, reduced model: about
 # 4 s of simulated time per second on the test machine, 5 kB per simulated ms in the log.
+# solve_ivp (DOP853), not the default exact transition, which runs it ~100 times faster: the
+# faults below need a run that is still going when they strike (a second writer, a signal).
 FAULT_SCENARIO = (
     (SCENARIOS / "runup_general_rotor.toml").read_text().split("[simulation]")[0]
     + """[simulation]
@@ -74,6 +76,7 @@ speed_rpm = 3000.0
 duration = {duration}
 sample_rate = 2000.0
 modes = 6
+method = "DOP853"
 initial = "steady"
 outputs = [1, 4, 8]
 """
@@ -170,7 +173,7 @@ def uniform():
 
 
 def test_solver_failure_is_reported_with_time_and_speed(uniform, monkeypatch):
-    real = simulate_module.solve_ivp
+    real = integrator_module.solve_ivp
 
     def failing(fun, span, y0, **kw):
         sol = real(fun, span, y0, **kw)
@@ -178,7 +181,7 @@ def test_solver_failure_is_reported_with_time_and_speed(uniform, monkeypatch):
             sol.success, sol.message = False, "Required step size is less than spacing between numbers."
         return sol
 
-    monkeypatch.setattr(simulate_module, "solve_ivp", failing)
+    monkeypatch.setattr(integrator_module, "solve_ivp", failing)
     result = simulate(
         uniform, SpeedTable.constant(1000 / RPM), 1.0, sample_rate=200.0, modes=4, loads=Loads(), initial="sag", solver=DOP853
     )
@@ -236,14 +239,14 @@ def test_failure_before_the_first_sample_of_a_segment_is_reported(uniform):
 
 
 def test_solver_exception_is_reported_with_time_and_speed(uniform, monkeypatch):
-    real = simulate_module.solve_ivp
+    real = integrator_module.solve_ivp
 
     def raising(fun, span, y0, **kw):
         if span[0] > 0.15:
             raise np.linalg.LinAlgError("Singular matrix")
         return real(fun, span, y0, **kw)
 
-    monkeypatch.setattr(simulate_module, "solve_ivp", raising)
+    monkeypatch.setattr(integrator_module, "solve_ivp", raising)
     result = simulate(
         uniform, SpeedTable.constant(1000 / RPM), 0.5, sample_rate=200.0, modes=4, loads=Loads(), initial="sag", solver=DOP853
     )

@@ -63,10 +63,12 @@ def test_library_round_trip_is_exact(tmp_path):
     assert run.summary["samples"] == result.samples
 
 
-def short_scenario(tmp_path, duration=3.0, rate=2000.0):
+def short_scenario(tmp_path, duration=3.0, rate=2000.0, method=None):
     text = RUNUP.read_text().replace("duration = 2.0              # s: 10000 rpm/s", f"duration = {duration}")
     text = text.replace("sample_rate = 2000.0        # Hz", f"sample_rate = {rate}")
     text = re.sub(r"^modes = \d+ ", "modes = 0 ", text, count=1, flags=re.M)  # the full model: a run of seconds
+    if method is not None:
+        text = text.replace("modes = 0 ", f'method = "{method}"\nmodes = 0 ', 1)
     assert "modes = 0 " in text
     path = tmp_path / "long.toml"
     path.write_text(text)
@@ -113,7 +115,9 @@ def test_cli_simulate_out_and_replay_json(tmp_path):
 
 def test_sigterm_closes_the_log(tmp_path):
     log = tmp_path / "term.mcap"
-    proc = cli("simulate", str(short_scenario(tmp_path)), "--out", str(log), "--quiet")
+    proc = cli(
+        "simulate", str(short_scenario(tmp_path, method="DOP853")), "--out", str(log), "--quiet"
+    )  # still running when signalled
     wait_for_samples(log)
     proc.send_signal(signal.SIGTERM)
     out, err = proc.communicate(timeout=60)
@@ -127,7 +131,9 @@ def test_sigterm_closes_the_log(tmp_path):
 
 def test_sigkill_leaves_a_readable_prefix(tmp_path):
     log = tmp_path / "kill.mcap"
-    proc = cli("simulate", str(short_scenario(tmp_path)), "--out", str(log), "--quiet")
+    proc = cli(
+        "simulate", str(short_scenario(tmp_path, method="DOP853")), "--out", str(log), "--quiet"
+    )  # still running when signalled
     wait_for_samples(log)
     os.kill(proc.pid, signal.SIGKILL)
     proc.communicate(timeout=60)
@@ -143,7 +149,15 @@ def test_progress_bar_on_long_runs(tmp_path):
 
     env = dict(_os.environ, ROTORSIM_PROGRESS="1")
     proc = subprocess.run(
-        [sys.executable, "-m", "rotorsim.cli", "simulate", str(short_scenario(tmp_path, duration=1.5)), "--json"],
+        # solve_ivp: a run of more than the bar's 1 s delay (the default Magnus maps take less)
+        [
+            sys.executable,
+            "-m",
+            "rotorsim.cli",
+            "simulate",
+            str(short_scenario(tmp_path, duration=1.5, method="DOP853")),
+            "--json",
+        ],
         capture_output=True,
         text=True,
         timeout=300,

@@ -75,8 +75,9 @@ time_limit_s = 5.0
 
 def test_cases_that_raise_or_hang_are_recorded_and_the_sweep_goes_on(tmp_path):
     """Case 1 is refused by the loader, case 2 runs 600 s of simulated time (far past 5 s), case 4
-    asks for more modes than the mesh has: each records why, the others are exact."""
-    sweep = load_sweep(write_sweep(tmp_path, FAULTY))
+    asks for more modes than the mesh has: each records why, the others are exact.  solve_ivp
+    (DOP853): the default Magnus maps would finish case 2 within the limit."""
+    sweep = load_sweep(write_sweep(tmp_path, FAULTY, method="DOP853"))
     run = run_sweep(sweep, tmp_path / "out", workers=2)
     rows = read_results(run.table).to_pylist()
     assert [r["case"] for r in rows] == [0, 1, 2, 3, 4]
