@@ -1,7 +1,10 @@
 """DOF map and scatter-add of the component matrices into a System (no physics here).
 
 System DOF order (Sec. 3): q^s = {q_y, q_z}; q_y = (Y_1, Γ_1, Y_2, Γ_2, ...) over the
-finite-element nodes, then q_z = (Z_1, B_1, Z_2, B_2, ...).
+finite-element nodes, then q_z = (Z_1, B_1, Z_2, B_2, ...).  Pedestals (not in the paper)
+append one translation per plane after the shaft's: q_y = (..., Y_n, Γ_n, Y_p1, Y_p2, ...),
+q_z likewise, so that the plane-wise split {q_y, q_z} and the frame rotation of
+:func:`rotorsim.system.to_stationary` hold for every DOF.
 """
 
 from __future__ import annotations
@@ -31,29 +34,52 @@ class IllConditionedWarning(UserWarning):
     """The assembled matrices are so ill-conditioned that round-off may spoil the results."""
 
 
-def node_dofs(fe_node: int, n_fe_nodes: int) -> np.ndarray:
+def node_dofs(fe_node: int, n_fe_nodes: int, n_pedestals: int = 0) -> np.ndarray:
     """System indices of (Y, Γ, Z, B) of 0-based finite-element node ``fe_node``."""
-    half = 2 * n_fe_nodes
+    half = 2 * n_fe_nodes + n_pedestals
     return np.array([2 * fe_node, 2 * fe_node + 1, half + 2 * fe_node, half + 2 * fe_node + 1])
 
 
-def element_dofs(fe_element: int, n_fe_nodes: int) -> np.ndarray:
+def element_dofs(fe_element: int, n_fe_nodes: int, n_pedestals: int = 0) -> np.ndarray:
     """System indices of q^e = (Y1, Γ1, Y2, Γ2, Z1, B1, Z2, B2) of 0-based element ``fe_element``."""
-    a, b = node_dofs(fe_element, n_fe_nodes), node_dofs(fe_element + 1, n_fe_nodes)
+    a, b = node_dofs(fe_element, n_fe_nodes, n_pedestals), node_dofs(fe_element + 1, n_fe_nodes, n_pedestals)
     return np.array([a[0], a[1], b[0], b[1], a[2], a[3], b[2], b[3]])
+
+
+def pedestal_dofs(index: int, n_fe_nodes: int, n_pedestals: int) -> np.ndarray:
+    """System indices of (Y, Z) of the 0-based pedestal ``index``: after the shaft's DOFs in each plane."""
+    half = 2 * n_fe_nodes + n_pedestals
+    return np.array([2 * n_fe_nodes + index, half + 2 * n_fe_nodes + index])
 
 
 def _check(rotor: Rotor) -> None:
     if not rotor.elements:
         raise ModelError("the rotor has no shaft elements; at least one is needed")
-    for kind, items in (("disk", rotor.disks), ("bearing", rotor.bearings)):
+    groups = (("disk", rotor.disks), ("point mass", rotor.point_masses), ("", rotor.bearings), ("pedestal", rotor.pedestals))
+    for kind, items in groups:
         for item in items:
             if not 1 <= item.node <= rotor.n_nodes:
-                raise ModelError(f"{kind} at node {item.node}: nodes are 1 .. {rotor.n_nodes} for this shaft")
+                what = item.label if isinstance(item, Bearing) else f"{kind} at node {item.node}"
+                raise ModelError(f"{what}: nodes are 1 .. {rotor.n_nodes} for this shaft")
+    nodes = [p.node for p in rotor.pedestals]
+    for p in rotor.pedestals:
+        if nodes.count(p.node) > 1:
+            raise ModelError(f"two pedestals at node {p.node}; at most one per node")
+        on = [b for b in rotor.bearings if b.node == p.node]
+        if not on:
+            raise ModelError(f"pedestal at node {p.node}: no bearing (or other support) at that node to sit on it")
+        for b in on:
+            if not b.is_isotropic:
+                raise ModelError(
+                    f"{b.label} sits on a pedestal and is anisotropic: a support on a pedestal must be isotropic "
+                    "(kyy = kzz, kzy = -kyz, the same for c); give the anisotropy to the pedestal's own support"
+                )
     # A Rotor built in code skips the scenario loader's checks: nan or inf would spread silently.
     parts = [(f"shaft element {i}", e) for i, e in enumerate(rotor.elements, start=1)]
     parts += [(f"material {e.material.name!r} of shaft element {i}", e.material) for i, e in enumerate(rotor.elements, start=1)]
-    parts += [(f"disk at node {d.node}", d) for d in rotor.disks] + [(f"bearing at node {b.node}", b) for b in rotor.bearings]
+    parts += [(f"disk at node {d.node}", d) for d in rotor.disks] + [(b.label, b) for b in rotor.bearings]
+    parts += [(f"point mass at node {p.node}", p) for p in rotor.point_masses]
+    parts += [(f"pedestal at node {p.node}", p) for p in rotor.pedestals]
     for what, part in parts:
         for name, value in vars(part).items():
             numbers = value if isinstance(value, tuple) else (value,)
@@ -67,6 +93,15 @@ def assemble(rotor: Rotor, bearing_speed: float | None = None) -> System:
     Bearings tabulated against speed enter C, K, D at ``bearing_speed`` (rad/s; default the
     start of the latest-starting table), each clipped to its table: analyses at a speed
     Ω take :meth:`System.at_speed`.
+
+    Notes
+    -----
+    Point masses enter as symmetric disks (App. A).  A pedestal (not in the paper) adds the
+    DOFs (Y_p, Z_p) of a mass that does not spin, resolved in R like the shaft's: its
+    kinetic energy ½ m_p |q̇_p + Ω J q_p|² is that of a point mass seen from R, so it takes
+    the point mass's M, G, N (and H) of Eq. (2); its support to ground is a bearing at
+    (Y_p, Z_p) (Eq. 24, deviatoric rest apart); the supports of its node act on the relative
+    motion q_shaft − q_p, so their Eq. (24) blocks X enter as [[X, −X], [−X, X]].
     """
     _check(rotor)
     options = rotor.options
@@ -75,14 +110,15 @@ def assemble(rotor: Rotor, bearing_speed: float | None = None) -> System:
         fe_elements.extend(element.split())
         station_fe_node.append(len(fe_elements))
     n_fe = len(fe_elements) + 1
-    ndof = 4 * n_fe
+    n_ped = len(rotor.pedestals)
+    ndof = 4 * n_fe + 2 * n_ped
     zeros = lambda: np.zeros((ndof, ndof))  # noqa: E731
     M, W, N, K, C, D, K_hyst, K_loss = (zeros() for _ in range(8))
     U, V, L_Y, L_Z = (np.zeros(ndof) for _ in range(4))
     node_x = np.zeros(n_fe)
 
     for e, element in enumerate(fe_elements):
-        idx = element_dofs(e, n_fe)
+        idx = element_dofs(e, n_fe, n_ped)
         ix = np.ix_(idx, idx)
         m = shaft_matrices(element, options)
         M[ix] += m.M
@@ -98,33 +134,51 @@ def assemble(rotor: Rotor, bearing_speed: float | None = None) -> System:
         L_Z[idx] += m.L_Z
         node_x[e + 1] = node_x[e] + element.length
 
-    for disk in rotor.disks:
-        idx = node_dofs(station_fe_node[disk.node - 1], n_fe)
+    # Rigid bodies on the shaft (disks, point masses) on (Y, Γ, Z, B) of their node; pedestals'
+    # masses, point masses without rotation, on their own (Y_p, Z_p): rows 0 and 2 of the same matrices.
+    bodies = [(d, node_dofs(station_fe_node[d.node - 1], n_fe, n_ped), slice(None)) for d in rotor.inertias]
+    bodies += [(p.inertia, pedestal_dofs(i, n_fe, n_ped), [0, 2]) for i, p in enumerate(rotor.pedestals)]
+    for disk, idx, part in bodies:
         ix = np.ix_(idx, idx)
         d = disk_matrices(disk)
-        M[ix] += d.M
-        W[ix] += d.W
-        N[ix] += d.N
+        M[ix] += d.M[part][:, part]
+        W[ix] += d.W[part][:, part]
+        N[ix] += d.N[part][:, part]
         u, v = disk_unbalance(disk)
-        U[idx] += u
-        V[idx] += v
+        U[idx] += u[part]
+        V[idx] += v[part]
         ly, lz = disk_mass_load(disk)
-        L_Y[idx] += ly
-        L_Z[idx] += lz
+        L_Y[idx] += ly[part]
+        L_Z[idx] += lz[part]
 
     tables = [b for b in rotor.bearings if b.is_speed_dependent]
     if tables and bearing_speed is None:
         bearing_speed = max(b.speeds[0] for b in tables)
     elif not tables:
         bearing_speed = None
-    bearing_dofs, bearing_dev = [], []
+    bearing_dofs, bearing_dev, bearing_pedestal = [], [], []
+    on_pedestal = {p.node: pedestal_dofs(i, n_fe, n_ped) for i, p in enumerate(rotor.pedestals)}
     for bearing in rotor.bearings:
-        idx = node_dofs(station_fe_node[bearing.node - 1], n_fe)[[0, 2]]
-        ix = np.ix_(idx, idx)
+        idx = node_dofs(station_fe_node[bearing.node - 1], n_fe, n_ped)[[0, 2]]
+        ped = on_pedestal.get(bearing.node)
         Cb, Kb, Db, K_dev, C_dev = bearing_blocks(bearing, bearing_speed)
-        C[ix] += Cb
-        K[ix] += Kb
-        D[ix] += Db
+        for A, X in ((C, Cb), (K, Kb), (D, Db)):
+            A[np.ix_(idx, idx)] += X
+            if ped is not None:  # on the relative motion q_shaft − q_p (isotropic only, _check)
+                A[np.ix_(ped, ped)] += X
+                A[np.ix_(idx, ped)] -= X
+                A[np.ix_(ped, idx)] -= X
+        bearing_dofs.append(idx)
+        bearing_dev.append((K_dev, C_dev))
+        bearing_pedestal.append(ped)
+    # The pedestals' supports to ground follow the bearings in bearing_dofs / bearing_deviatoric,
+    # so that every analysis (and the time domain) that adds the deviatoric parts sees them.
+    for p in rotor.pedestals:
+        idx = on_pedestal[p.node]
+        Cb, Kb, Db, K_dev, C_dev = bearing_blocks(p.support, None)
+        C[np.ix_(idx, idx)] += Cb
+        K[np.ix_(idx, idx)] += Kb
+        D[np.ix_(idx, idx)] += Db
         bearing_dofs.append(idx)
         bearing_dev.append((K_dev, C_dev))
 
@@ -150,6 +204,8 @@ def assemble(rotor: Rotor, bearing_speed: float | None = None) -> System:
         bearing_dofs=tuple(bearing_dofs),
         bearing_deviatoric=tuple(bearing_dev),
         polar_inertia=float(np.sum(_polar(rotor))),
+        bearing_pedestal_dofs=tuple(bearing_pedestal),
+        pedestals=tuple(rotor.pedestals),
         rotor=rotor,
         bearing_speed=None if bearing_speed is None else float(bearing_speed),
     )
@@ -186,22 +242,20 @@ def with_bearings_at(system: System, speed: float) -> System:
         return system
     C, K, D = (np.array(A, dtype=float, copy=True) for A in (system.C, system.K, system.D))
     P = system.basis
-    dev = []
-    for bearing, dofs, old_dev in zip(system.bearings, system.bearing_dofs, system.bearing_deviatoric):
+    rows = (lambda idx: np.eye(system.M.shape[0])[idx]) if P is None else (lambda idx: P[idx])  # noqa: E731
+    dev = list(system.bearing_deviatoric)  # the pedestals' supports (after the bearings) are constant
+    for j, (bearing, dofs) in enumerate(zip(system.bearings, system.bearing_dofs)):
         if not bearing.is_speed_dependent:
-            dev.append(old_dev)
             continue
         old = bearing_blocks(bearing, system.bearing_speed)
         K_iso, C_iso, K_dev, C_dev = split_isotropic(bearing, speed)
         iso = Bearing.isotropic(bearing.node, K_iso[0, 0], C_iso[0, 0], K_iso[0, 1], C_iso[0, 1])
         new = rotating_coefficients(iso)
+        ped = system.bearing_pedestal_dofs[j] if system.bearing_pedestal_dofs else None
+        E = rows(dofs) if ped is None else rows(dofs) - rows(ped)  # (2, n): the motion the bearing sees
         for A, a_old, a_new in zip((C, K, D), old[:3], new):
-            delta = a_new - a_old
-            if P is None:
-                A[np.ix_(dofs, dofs)] += delta
-            else:
-                A += P[dofs].T @ delta @ P[dofs]
-        dev.append((K_dev, C_dev))
+            A += E.T @ (a_new - a_old) @ E
+        dev[j] = (K_dev, C_dev)
     return dataclasses.replace(system, C=C, K=K, D=D, bearing_deviatoric=tuple(dev), bearing_speed=float(speed))
 
 
@@ -211,13 +265,13 @@ def rigid_body_modes(system: System) -> np.ndarray:
     Tilt is about the mean node position, Y = x - x_mean with Γ = ∂Y/∂X = 1 (Z, B alike);
     the shaft elements store no strain energy in them, so K_shaft times these is zero.
     """
-    h = system.half
+    h, shaft = system.half, 2 * system.n_fe_nodes  # pedestals (after the shaft) stay at rest
     x = system.node_x - system.node_x.mean()
     R = np.zeros((system.ndof, 4))
     for plane in (0, 1):
-        R[plane * h : (plane + 1) * h : 2, 2 * plane] = 1.0
-        R[plane * h : (plane + 1) * h : 2, 2 * plane + 1] = x
-        R[plane * h + 1 : (plane + 1) * h : 2, 2 * plane + 1] = 1.0
+        R[plane * h : plane * h + shaft : 2, 2 * plane] = 1.0
+        R[plane * h : plane * h + shaft : 2, 2 * plane + 1] = x
+        R[plane * h + 1 : plane * h + shaft : 2, 2 * plane + 1] = 1.0
     return R
 
 
@@ -239,23 +293,27 @@ def free_rigid_body_modes(system: System) -> np.ndarray:
 
 #: Half-bandwidth of M and K with the DOFs in node order (Y, Γ, Z, B of node 1, then node 2, ...):
 #: an element couples the eight DOFs of its two nodes, disks and bearings those of one node.
+#: A pedestal's (Y_p, Z_p) follow its node's four, which widens the band by two.
 _BAND = 7
 
 
 def _node_order(system: System) -> np.ndarray:
-    """The permutation from the plane-wise system order to node order."""
-    k = np.arange(system.n_fe_nodes)
-    h = system.half
-    return np.column_stack([2 * k, 2 * k + 1, h + 2 * k, h + 2 * k + 1]).ravel()
+    """The permutation from the plane-wise system order to node order (each pedestal after its node)."""
+    h, n_fe = system.half, system.n_fe_nodes
+    blocks = [[2 * k, 2 * k + 1, h + 2 * k, h + 2 * k + 1] for k in range(n_fe)]
+    fe_of = {node: system.station_fe_node[node - 1] for node in system.user_nodes}
+    for i, p in enumerate(system.pedestals):
+        blocks[fe_of[p.node]] += [2 * n_fe + i, h + 2 * n_fe + i]
+    return np.array([i for b in blocks for i in b])
 
 
-def _lower_band(A: np.ndarray) -> np.ndarray | None:
+def _lower_band(A: np.ndarray, band: int = _BAND) -> np.ndarray | None:
     """LAPACK lower band storage of a symmetric matrix, or None if it is not banded."""
-    if np.any(np.tril(A, -_BAND - 1)):
+    if np.any(np.tril(A, -band - 1)):
         return None
     n = A.shape[0]
-    ab = np.zeros((_BAND + 1, n))
-    for i in range(min(_BAND + 1, n)):
+    ab = np.zeros((band + 1, n))
+    for i in range(min(band + 1, n)):
         ab[i, : n - i] = np.diagonal(A, -i)
     return ab
 
@@ -312,7 +370,8 @@ def conditioning(system: System) -> tuple[float, float]:
     perm = _node_order(system)
     M = system.M[np.ix_(perm, perm)]
     K = 0.5 * (system.K + system.K.T)[np.ix_(perm, perm)]
-    ab_M, ab_K = _lower_band(M), _lower_band(K)
+    band = _BAND + 2 if system.pedestals else _BAND
+    ab_M, ab_K = _lower_band(M, band), _lower_band(K, band)
     if ab_M is None or ab_K is None:  # not an assembled FE model (a reduced one, say)
         return np.inf, np.inf
     eye = np.zeros_like(ab_M)
@@ -367,7 +426,7 @@ def _warn_if_ill_conditioned(system: System) -> None:
 
 def _polar(rotor: Rotor) -> list[float]:
     """Polar mass moments: the disks' ρIx and each element's ρ(Iy + Iz) ℓ (kg m²)."""
-    out = [d.Ix for d in rotor.disks]
+    out = [d.Ix for d in rotor.inertias]
     out += [e.material.density * (e.Iy + e.Iz) * e.length for e in rotor.elements]
     return out
 

@@ -1,7 +1,9 @@
 """Input dataclasses of the rotor model, in SI units.
 
 A :class:`Rotor` is a chain of :class:`ShaftElement` between stations (nodes),
-carrying :class:`Disk` and :class:`Bearing` components at nodes.  Node numbers
+carrying :class:`Disk`, :class:`PointMass` and support components at nodes: bearings,
+springs, dampers and rigid supports (all :class:`Bearing`, named by ``kind``), the
+bearings of a node optionally on a :class:`Pedestal`.  Node numbers
 are 1-based as in the paper: a rotor of ``n`` shaft elements has nodes ``1 .. n+1``;
 element ``i`` joins nodes ``i`` and ``i+1``.  An element may be subdivided into
 equal finite elements (``subdivisions``) without changing the node numbers the
@@ -163,6 +165,40 @@ class Disk:
     eccentricity: tuple[float, float] = (0.0, 0.0)
 
 
+@dataclass(frozen=True)
+class PointMass:
+    """A lumped mass at a node, optionally with polar and transverse mass moments of inertia.
+
+    Physically a rigid disk with ρIy = ρIz and no eccentricity: it enters Eq. (25)
+    through the disk matrices of App. A (:meth:`as_disk`), added mass m and, with
+    inertia, the gyroscopic coupling of ρI_o = ρIx − 2ρIt.
+
+    Parameters
+    ----------
+    node : int
+        1-based node number.
+    mass : float
+        Mass m (kg).
+    polar_inertia : float
+        Polar mass moment of inertia ρIx about the shaft axis (kg m²).
+    transverse_inertia : float
+        Transverse (diametral) mass moment of inertia ρIy = ρIz (kg m²).
+    """
+
+    node: int
+    mass: float
+    polar_inertia: float = 0.0
+    transverse_inertia: float = 0.0
+
+    def as_disk(self) -> Disk:
+        """The equivalent symmetric rigid disk (same node, mass and inertias, no eccentricity)."""
+        return Disk(self.node, self.mass, self.polar_inertia, self.transverse_inertia, self.transverse_inertia)
+
+
+#: What a support element is, for its name in messages, outputs and scenario keys: a bearing,
+#: a spring or a damper to ground (stationary frame), a rigid (very stiff) support.
+SUPPORT_KINDS = ("bearing", "spring", "damper", "rigid support")
+
 #: Names of a bearing's coefficients, stiffness (N/m) then damping (N s/m), stationary frame.
 BEARING_COEFFICIENTS = ("kyy", "kyz", "kzy", "kzz", "cyy", "cyz", "czy", "czz")
 #: What a speed-dependent bearing does outside its table: refuse, hold the end values, or
@@ -197,6 +233,11 @@ class Bearing:
     extrapolation : {"error", "hold", "linear"}
         Outside the table's speeds: a ValueError naming the bearing and the range
         (default), the end values held, or the end segments extended linearly.
+    kind : {"bearing", "spring", "damper", "rigid support"}
+        What the element is in the machine (:data:`SUPPORT_KINDS`): the physics is the same
+        (a linear stationary-frame force on the node), the name is the one used in
+        messages.  Build springs, dampers and rigid supports with :meth:`spring`,
+        :meth:`damper` and :func:`rotorsim.elements.bearing.rigid_support`.
     """
 
     node: int
@@ -210,9 +251,12 @@ class Bearing:
     czy: float | tuple[float, ...] = 0.0
     speeds: tuple[float, ...] = ()
     extrapolation: str = "error"
+    kind: str = "bearing"
 
     def __post_init__(self):
-        where = f"bearing at node {self.node}"
+        where = self.label
+        if self.kind not in SUPPORT_KINDS:
+            raise ModelError(f"{where}: kind must be one of {', '.join(SUPPORT_KINDS)}, got {self.kind!r}")
         if self.extrapolation not in BEARING_EXTRAPOLATION:
             raise ModelError(
                 f"{where}: extrapolation must be one of {', '.join(BEARING_EXTRAPOLATION)}, got {self.extrapolation!r}"
@@ -245,6 +289,23 @@ class Bearing:
             speeds=tuple(speeds), extrapolation=extrapolation,
         )  # fmt: skip
 
+    @classmethod
+    def spring(cls, node: int, k=None, *, kyy=None, kzz=None, kyz=0.0, kzy=0.0) -> Bearing:
+        """A linear spring from the node to ground, stationary frame (N/m): isotropic ``k`` or kyy, kzz, kyz, kzy."""
+        kyy, kzz = _direct(node, "spring", "k", k, kyy, kzz)
+        return cls(node=node, kyy=kyy, kzz=kzz, kyz=kyz, kzy=kzy, kind="spring")
+
+    @classmethod
+    def damper(cls, node: int, c=None, *, cyy=None, czz=None, cyz=0.0, czy=0.0) -> Bearing:
+        """A linear viscous damper from the node to ground, stationary frame (N s/m): ``c`` or cyy, czz, cyz, czy."""
+        cyy, czz = _direct(node, "damper", "c", c, cyy, czz)
+        return cls(node=node, kyy=0.0, kzz=0.0, cyy=cyy, czz=czz, cyz=cyz, czy=czy, kind="damper")
+
+    @property
+    def label(self) -> str:
+        """How messages name this element: ``"<kind> at node <n>"``."""
+        return f"{self.kind} at node {self.node}"
+
     @property
     def is_speed_dependent(self) -> bool:
         """True if the coefficients are tabulated against the spin speed."""
@@ -263,6 +324,69 @@ class Bearing:
     def largest_coefficient(self) -> float:
         """The largest magnitude among the coefficients over the table (N/m or N s/m)."""
         return max(abs(v) for n in BEARING_COEFFICIENTS for v in _values(getattr(self, n)))
+
+
+def _direct(node, kind, symbol, iso, yy, zz):
+    """The direct coefficients of a spring or damper given isotropically (``iso``) or per direction."""
+    if iso is not None:
+        if yy is not None or zz is not None:
+            raise ModelError(f"{kind} at node {node}: give {symbol} (isotropic) or {symbol}yy and {symbol}zz, not both")
+        return iso, iso
+    if yy is None or zz is None:
+        raise ModelError(f"{kind} at node {node}: give {symbol} (isotropic) or both {symbol}yy and {symbol}zz")
+    return yy, zz
+
+
+@dataclass(frozen=True)
+class Pedestal:
+    """A pedestal: a mass between the bearings of a node and ground, on its own support.
+
+    The pedestal has its own stationary DOFs (y, z); every support element at ``node``
+    (bearing, spring, damper, rigid support) then acts between the shaft and the
+    pedestal, on their relative motion, and the pedestal's support acts between the
+    pedestal and ground.  In rotating coordinates the pedestal's DOFs are resolved in R
+    like the shaft's, so that an isotropic pedestal keeps Eq. (25) time-invariant
+    (:func:`rotorsim.assembly.assemble`); an anisotropic support makes it periodic, as
+    an anisotropic bearing does.
+
+    Parameters
+    ----------
+    node : int
+        1-based node whose bearings sit on the pedestal.
+    mass : float
+        Pedestal mass m_p (kg), the same in y and z.
+    kyy, kzz, kyz, kzy : float
+        Stiffness of the pedestal's support to ground, stationary frame (N/m).
+    cyy, czz, cyz, czy : float
+        Damping of the pedestal's support to ground (N s/m).
+    """
+
+    node: int
+    mass: float
+    kyy: float
+    kzz: float
+    kyz: float = 0.0
+    kzy: float = 0.0
+    cyy: float = 0.0
+    czz: float = 0.0
+    cyz: float = 0.0
+    czy: float = 0.0
+
+    @classmethod
+    def isotropic(cls, node: int, mass: float, k: float, c: float = 0.0) -> Pedestal:
+        """A pedestal on an isotropic support of stiffness k (N/m) and damping c (N s/m)."""
+        return cls(node=node, mass=mass, kyy=k, kzz=k, cyy=c, czz=c)
+
+    @property
+    def support(self) -> Bearing:
+        """The pedestal's support to ground as a bearing-like element (same physics, Eq. 24)."""
+        names = ("kyy", "kzz", "kyz", "kzy", "cyy", "czz", "cyz", "czy")
+        return Bearing(node=self.node, **{n: getattr(self, n) for n in names})
+
+    @property
+    def inertia(self) -> Disk:
+        """The pedestal's mass as a point mass (no rotary inertia): in R it has the point mass's M, G, N."""
+        return Disk(self.node, self.mass)
 
 
 def _values(x) -> tuple[float, ...]:
@@ -301,12 +425,23 @@ class ModelOptions:
 
 @dataclass(frozen=True)
 class Rotor:
-    """A rotor-bearing system: shaft elements in axial order, disks and bearings at nodes."""
+    """A rotor-bearing system: shaft elements in axial order, disks, point masses and supports at nodes.
+
+    ``bearings`` holds every support element (bearings, springs, dampers, rigid supports,
+    told apart by :attr:`Bearing.kind`); ``pedestals`` carry the supports of their node.
+    """
 
     elements: tuple[ShaftElement, ...]
     disks: tuple[Disk, ...] = ()
     bearings: tuple[Bearing, ...] = ()
     options: ModelOptions = field(default_factory=ModelOptions)
+    point_masses: tuple[PointMass, ...] = ()
+    pedestals: tuple[Pedestal, ...] = ()
+
+    @property
+    def inertias(self) -> tuple[Disk, ...]:
+        """The rigid bodies at nodes: the disks, then the point masses as symmetric disks."""
+        return tuple(self.disks) + tuple(p.as_disk() for p in self.point_masses)
 
     @property
     def n_nodes(self) -> int:

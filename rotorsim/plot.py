@@ -400,7 +400,7 @@ def mode_shapes(system, modes, count=4, title="Mode shapes", speed_unit="rpm"):
     axes = np.atleast_1d(fig.subplots(count, 1, sharex=True))
     xn = system.node_x
     bearing_x = [xn[system.station_fe_node[b.node - 1]] for b in system.bearings]
-    disk_x = [xn[system.station_fe_node[d.node - 1]] for d in system.rotor.disks]
+    disk_x = [xn[system.station_fe_node[d.node - 1]] for d in system.rotor.inertias]
     fwd = modes.forward_relative >= 0.5
     for i, ax in enumerate(axes):
         q = modes.shapes[:, i] if system.basis is None else system.basis @ modes.shapes[:, i]
@@ -417,8 +417,9 @@ def mode_shapes(system, modes, count=4, title="Mode shapes", speed_unit="rpm"):
             ax.plot(
                 x, (Z * scale * shift).real, "r" + style, lw=1.3 if style == "-" else 0.9, label="Z" if style == "-" else None
             )
-        ax.plot(xn, (q[0:h:2] * scale).real, "b.", ms=4)
-        ax.plot(xn, (q[h::2] * scale).real, "r.", ms=4)
+        shaft = 2 * system.n_fe_nodes  # the shaft's nodes (pedestals follow them)
+        ax.plot(xn, (q[0:shaft:2] * scale).real, "b.", ms=4)
+        ax.plot(xn, (q[h : h + shaft : 2] * scale).real, "r.", ms=4)
         ax.axhline(0, color="k", lw=0.5)
         ax.plot(bearing_x, np.full(len(bearing_x), -1.1), "k^", ms=7, label="bearing" if i == 0 else None)
         for j, xd in enumerate(disk_x):

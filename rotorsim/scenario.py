@@ -17,7 +17,18 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .model import Bearing, Disk, Material, ModelError, ModelOptions, Rotor, ShaftElement, round_shear_factor
+from .model import (
+    Bearing,
+    Disk,
+    Material,
+    ModelError,
+    ModelOptions,
+    Pedestal,
+    PointMass,
+    Rotor,
+    ShaftElement,
+    round_shear_factor,
+)
 
 
 class ScenarioError(ValueError):
@@ -88,6 +99,45 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "speeds_rpm": ("floats", ">=0", None, "rpm, speeds of a coefficient table (then lists, one value per speed)"),
         "extrapolation": ("str", ("error", "hold", "linear"), "error", "outside the table: refuse, hold, extend"),
     },
+    "point_mass": {
+        "node": ("int", ">0", _REQ, "1-based node"),
+        "mass": ("float", ">0", _REQ, "kg"),
+        "polar_inertia": ("float", ">=0", 0.0, "kg m2, about the shaft axis"),
+        "transverse_inertia": ("float", ">=0", 0.0, "kg m2, about a diameter"),
+    },
+    "spring": {
+        "node": ("int", ">0", _REQ, "1-based node"),
+        "k": ("float", ">=0", None, "N/m, isotropic stiffness to ground"),
+        "kyy": ("float", ">=0", None, "N/m, stationary frame"),
+        "kzz": ("float", ">=0", None, "N/m"),
+        "kyz": ("float", "any", 0.0, "N/m"),
+        "kzy": ("float", "any", 0.0, "N/m"),
+    },
+    "damper": {
+        "node": ("int", ">0", _REQ, "1-based node"),
+        "c": ("float", ">=0", None, "N s/m, isotropic damping to ground"),
+        "cyy": ("float", ">=0", None, "N s/m, stationary frame"),
+        "czz": ("float", ">=0", None, "N s/m"),
+        "cyz": ("float", "any", 0.0, "N s/m"),
+        "czy": ("float", "any", 0.0, "N s/m"),
+    },
+    "rigid_support": {
+        "node": ("int", ">0", _REQ, "1-based node (translations held, rotations free)"),
+    },
+    "pedestal": {
+        "node": ("int", ">0", _REQ, "1-based node whose support sits on the pedestal"),
+        "mass": ("float", ">0", _REQ, "kg"),
+        "k": ("float", ">0", None, "N/m, isotropic stiffness of the pedestal's support to ground"),
+        "c": ("float", ">=0", None, "N s/m, isotropic damping to ground"),
+        "kyy": ("float", ">0", None, "N/m, stationary frame"),
+        "kzz": ("float", ">0", None, "N/m"),
+        "kyz": ("float", "any", None, "N/m"),
+        "kzy": ("float", "any", None, "N/m"),
+        "cyy": ("float", ">=0", None, "N s/m"),
+        "czz": ("float", ">=0", None, "N s/m"),
+        "cyz": ("float", "any", None, "N s/m"),
+        "czy": ("float", "any", None, "N s/m"),
+    },
     "loads": {
         "gravity": ("vec2", "any", (-9.80665, 0.0), "m/s2, stationary (g_y, g_z); [0, 0] for none"),
         "unbalance_scale": ("float", "any", 1.0, "factor on every eccentricity"),
@@ -102,7 +152,10 @@ MAX_FINITE_ELEMENTS = 1000
 #: Deepest nesting of tables and arrays accepted (the format itself needs 4: simulation.table[i][j]).
 MAX_NESTING = 16
 
-_TOP = ("title", "description", "model", "materials", "elements", "disks", "bearings", "loads", "simulation", "fmu")
+_TOP = (
+    "title", "description", "model", "materials", "elements", "disks", "point_masses", "bearings", "springs",
+    "dampers", "rigid_supports", "pedestals", "loads", "simulation", "fmu",
+)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -386,15 +439,17 @@ def loads(text: str, file: str = "<scenario>") -> Scenario:
     dup = sorted({n for n in nodes if nodes.count(n) > 1})
     if dup:
         raise rd.error("bearings", f"two bearings at node {dup[0]}; combine them into one")
+    support_keys = [f"bearings[{i}]" for i in range(1, len(bearings) + 1)]
+    point_masses, pedestals = _point_masses_and_supports(rd, data, n_nodes, elements, options, bearings, support_keys)
 
     for name in ("simulation", "fmu"):
         if name in data:
             rd.table(data[name], name)
-    rotor = Rotor(tuple(elements), tuple(disks), tuple(bearings), options)
+    rotor = Rotor(tuple(elements), tuple(disks), tuple(bearings), options, tuple(point_masses), tuple(pedestals))
     for key in ("title", "description"):
         if key in data and not isinstance(data[key], str):
             raise rd.error(key, f"must be a string, got {data[key]!r}")
-    _check_matrices(rd, rotor, element_keys)
+    _check_matrices(rd, rotor, element_keys, support_keys)
     title = data.get("title", Path(file).stem)
     return Scenario(
         path=file,
@@ -406,6 +461,102 @@ def loads(text: str, file: str = "<scenario>") -> Scenario:
         simulation=data.get("simulation", {}),
         fmu=data.get("fmu", {}),
     )
+
+
+def _array(rd: _Reader, data: dict, name: str) -> list:
+    raw = data.get(name, [])
+    if not isinstance(raw, list):
+        raise rd.error(name, f"must be an array of [[{name}]] tables (double brackets)")
+    return raw
+
+
+def _point_masses_and_supports(rd, data, n_nodes, elements, options, bearings, support_keys):
+    """[[point_masses]], [[springs]], [[dampers]], [[rigid_supports]] and [[pedestals]].
+
+    Springs, dampers and rigid supports are appended to ``bearings`` (the same element,
+    :attr:`Bearing.kind` tells them apart) and their keys to ``support_keys``; returns the
+    point masses and the pedestals.
+    """
+    from .elements.bearing import rigid_support
+
+    point_masses = []
+    for i, table in enumerate(_array(rd, data, "point_masses"), start=1):
+        key = f"point_masses[{i}]"
+        f = rd.fields(table, "point_mass", key)
+        _check_node(rd, f"{key}.node", f["node"], n_nodes)
+        point_masses.append(PointMass(f["node"], f["mass"], f["polar_inertia"], f["transverse_inertia"]))
+
+    for name, spec, symbol in (("springs", "spring", "k"), ("dampers", "damper", "c")):
+        for i, table in enumerate(_array(rd, data, name), start=1):
+            key = f"{name}[{i}]"
+            f = rd.fields(table, spec, key)
+            _check_node(rd, f"{key}.node", f["node"], n_nodes)
+            yy, zz, yz, zy = (symbol + s for s in ("yy", "zz", "yz", "zy"))
+            if f[symbol] is not None:
+                given = [k for k in (yy, zz) if k in table]
+                if given:
+                    raise rd.error(f"{key}.{given[0]}", f"give {symbol} (isotropic) or {yy} and {zz}, not both")
+                f[yy] = f[zz] = f[symbol]
+            else:
+                missing = [k for k in (yy, zz) if f[k] is None]
+                if missing:
+                    raise rd.error(f"{key}.{missing[0]}", f"missing; give {symbol} (isotropic) or both {yy} and {zz}")
+            build = Bearing.spring if spec == "spring" else Bearing.damper
+            bearings.append(build(f["node"], **{yy: f[yy], zz: f[zz], yz: f[yz], zy: f[zy]}))
+            support_keys.append(key)
+
+    for i, table in enumerate(_array(rd, data, "rigid_supports"), start=1):
+        key = f"rigid_supports[{i}]"
+        f = rd.fields(table, "rigid_support", key)
+        _check_node(rd, f"{key}.node", f["node"], n_nodes)
+        bearings.append(rigid_support(tuple(elements), f["node"], options))
+        support_keys.append(key)
+
+    # One support element per node: the outputs (bearing forces) are keyed by node.
+    first: dict[int, str] = {}
+    for b, key in zip(bearings, support_keys):
+        if b.node in first:
+            raise rd.error(
+                f"{key}.node",
+                f"node {b.node} already has a support ({first[b.node]}); one support element per node: give a "
+                "bearing both k and c rather than a bearing and a spring or damper",
+            )
+        first[b.node] = key
+
+    pedestals = []
+    for i, table in enumerate(_array(rd, data, "pedestals"), start=1):
+        key = f"pedestals[{i}]"
+        f = rd.fields(table, "pedestal", key)
+        _check_node(rd, f"{key}.node", f["node"], n_nodes)
+        if f["node"] not in first:
+            raise rd.error(
+                f"{key}.node",
+                f"no bearing, spring, damper or rigid support at node {f['node']} to sit on the pedestal",
+            )
+        if any(p.node == f["node"] for p in pedestals):
+            raise rd.error(f"{key}.node", f"a second pedestal at node {f['node']}; at most one per node")
+        sup = next(b for b in bearings if b.node == f["node"])
+        if not sup.is_isotropic:
+            raise rd.error(
+                first[f["node"]],
+                f"sits on {key} and is anisotropic: a support on a pedestal must be isotropic (kyy = kzz, "
+                "kzy = -kyz, the same for c); give the anisotropy to the pedestal (kyy, kzz, ... of its support)",
+            )
+        iso = [k for k in ("k", "c") if f[k] is not None]
+        full = [k for k in ("kyy", "kzz", "kyz", "kzy", "cyy", "czz", "cyz", "czy") if f[k] is not None]
+        if iso and full:
+            raise rd.error(f"{key}.{full[0]}", "mixes the isotropic form (k, c) with the general one (kyy, kzz, ...)")
+        if full:
+            missing = [k for k in ("kyy", "kzz") if f[k] is None]
+            if missing:
+                raise rd.error(f"{key}.{missing[0]}", "missing; the general form needs at least kyy and kzz (N/m)")
+            g = {k: (0.0 if f[k] is None else f[k]) for k in ("kyy", "kzz", "kyz", "kzy", "cyy", "czz", "cyz", "czy")}
+            pedestals.append(Pedestal(f["node"], f["mass"], **g))
+        else:
+            if f["k"] is None:
+                raise rd.error(f"{key}.k", "missing; give k (N/m) or the general kyy, kzz, ... of the pedestal's support")
+            pedestals.append(Pedestal.isotropic(f["node"], f["mass"], f["k"], f["c"] or 0.0))
+    return point_masses, pedestals
 
 
 def _check_nesting(rd: _Reader, data: dict) -> None:
@@ -458,7 +609,7 @@ def _check_element(rd: _Reader, key: str, element: ShaftElement, options: ModelO
         )
 
 
-def _check_matrices(rd: _Reader, rotor: Rotor, element_keys: list[str]) -> None:
+def _check_matrices(rd: _Reader, rotor: Rotor, element_keys: list[str], support_keys: list[str]) -> None:
     """Finite assembled matrices, and a mass matrix that is positive definite and not singular.
 
     A singular mass matrix comes from rotary inertia off with Euler beams (massless rotations),
@@ -485,8 +636,10 @@ def _check_matrices(rd: _Reader, rotor: Rotor, element_keys: list[str]) -> None:
                      for e, k in zip(rotor.elements, element_keys)]  # fmt: skip
             sizes += [(max(d.mass, d.Ix, d.Iy, d.Iz, abs(d.Iyz), *(f64(d.mass) * abs(x) for x in d.eccentricity)), f"disks[{i}]")
                       for i, d in enumerate(rotor.disks, start=1)]  # fmt: skip
-            sizes += [(b.largest_coefficient(), f"bearings[{i}]")
-                      for i, b in enumerate(rotor.bearings, start=1)]  # fmt: skip
+            sizes += [(b.largest_coefficient(), k) for b, k in zip(rotor.bearings, support_keys)]
+            sizes += [(p.mass, f"point_masses[{i}]") for i, p in enumerate(rotor.point_masses, start=1)]
+            sizes += [(max(p.mass, p.support.largest_coefficient()), f"pedestals[{i}]")
+                      for i, p in enumerate(rotor.pedestals, start=1)]  # fmt: skip
             return max(sizes, key=lambda sk: sk[0] if sk[0] == sk[0] else np.inf)[1]
 
     if not all(np.all(np.isfinite(getattr(system, k))) for k in names):
@@ -721,7 +874,12 @@ def schema_markdown() -> str:
         ("material", "[materials.NAME]"),
         ("element", "[[elements]]"),
         ("disk", "[[disks]]"),
+        ("point_mass", "[[point_masses]]"),
         ("bearing", "[[bearings]]"),
+        ("spring", "[[springs]]"),
+        ("damper", "[[dampers]]"),
+        ("rigid_support", "[[rigid_supports]]"),
+        ("pedestal", "[[pedestals]]"),
         ("loads", "[loads]"),
         ("simulation", "[simulation]"),
         ("force", "[[simulation.forces]]"),

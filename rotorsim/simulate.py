@@ -636,11 +636,12 @@ class _Recorder:
     def __init__(self, system: System, nodes, loads: Loads, sim: Simulator):
         self.system, self.nodes, self.loads, self.sim = system, tuple(nodes), loads, sim
         idx = np.array([system.station_fe_node[k - 1] for k in nodes])
-        n_fe = system.n_fe_nodes
+        h = system.half
         self.iy, self.ig = 2 * idx, 2 * idx + 1
-        self.iz, self.ib = 2 * n_fe + 2 * idx, 2 * n_fe + 2 * idx + 1
+        self.iz, self.ib = h + 2 * idx, h + 2 * idx + 1
         self.bearing_nodes = tuple(b.node for b in system.bearings)
-        self.bearing_dofs = system.bearing_dofs
+        self.bearing_dofs = system.bearing_dofs[: len(system.bearings)]  # pedestals' supports follow
+        self.pedestal_dofs = system.bearing_pedestal_dofs or (None,) * len(system.bearings)
         self.bearing_coeffs = [stationary_coefficients(b) for b in system.bearings]
 
     def block(self, c: _Coordinates, t, X, kinematics, torque: bool) -> SimulationResult:
@@ -671,7 +672,11 @@ class _Recorder:
         fz = np.zeros_like(fy)
         for j, (dofs, (Ks, Cs)) in enumerate(zip(self.bearing_dofs, self.bearing_coeffs)):
             Y, Z = q[:, dofs[0]], q[:, dofs[1]]
-            dY, dZ = v[:, dofs[0]] - speed * Z, v[:, dofs[1]] + speed * Y  # q̇ + Ω J q in R
+            vY, vZ = v[:, dofs[0]], v[:, dofs[1]]
+            ped = self.pedestal_dofs[j]
+            if ped is not None:  # a bearing on a pedestal acts on the relative motion
+                Y, Z, vY, vZ = Y - q[:, ped[0]], Z - q[:, ped[1]], vY - v[:, ped[0]], vZ - v[:, ped[1]]
+            dY, dZ = vY - speed * Z, vZ + speed * Y  # q̇ + Ω J q in R
             ys, zs = ct * Y - st * Z, st * Y + ct * Z
             vys, vzs = ct * dY - st * dZ, st * dY + ct * dZ
             fy[:, j] = -(Ks[0, 0] * ys + Ks[0, 1] * zs + Cs[0, 0] * vys + Cs[0, 1] * vzs)

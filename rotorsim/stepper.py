@@ -277,6 +277,11 @@ class RotorStepper:
             max_substep = 5e-4 if modes else 2.5e-4
         if not max_substep > 0:
             raise ValueError(f"max_substep must be > 0 s, got {max_substep}")
+        if system.pedestals:  # its bearing-force outputs read the shaft's motion alone
+            nodes = [p.node for p in system.pedestals]
+            raise ValueError(
+                f"the step-by-step engine (FMU) does not take pedestals yet (pedestals at nodes {nodes}); use simulate"
+            )
         self.system, self.drive = system, drive
         self.loads = loads
         self.load_model = (load_torque, load_viscous, load_quadratic)

@@ -30,15 +30,23 @@ class System:
         Loads of a unit acceleration along the rotating Y and Z axes (kg); gravity
         (Eqs. 4, 22, 37) is  g_Y(θ) L_Y + g_Z(θ) L_Z.
     n_fe_nodes : int
-        Finite-element nodes; n = 4 n_fe_nodes.
+        Finite-element nodes of the shaft; n = 4 n_fe_nodes + 2 × (number of pedestals).
     station_fe_node : tuple of int
         0-based finite-element node of each user node (1-based user node k is
         ``station_fe_node[k - 1]``).
     node_x : ndarray
         Axial position of each finite-element node (m).
     bearings, bearing_dofs, bearing_deviatoric
-        The bearings, their (Y, Z) system indices, and the parts (K_dev, C_dev)
-        of their stationary coefficients that are not isotropic.
+        The support elements (bearings, springs, dampers, rigid supports), their (Y, Z)
+        system indices, and the parts (K_dev, C_dev) of their stationary coefficients that
+        are not isotropic.  ``bearing_dofs`` and ``bearing_deviatoric`` continue after the
+        bearings with one entry per pedestal (its support to ground, at (Y_p, Z_p)), so that
+        whoever adds the deviatoric parts adds the pedestals' too.
+    bearing_pedestal_dofs : tuple of (ndarray or None)
+        Per bearing, the (Y_p, Z_p) indices of the pedestal it sits on (it acts on the
+        relative motion), or None for a bearing to ground.
+    pedestals : tuple of Pedestal
+        The pedestals, in the order of their DOFs (after the shaft's, in each plane).
     polar_inertia : float
         Total polar mass moment of inertia about the spin axis (kg m²).
     basis : ndarray or None
@@ -72,6 +80,8 @@ class System:
     rotor: Rotor
     basis: np.ndarray | None = None
     bearing_speed: float | None = None
+    bearing_pedestal_dofs: tuple[np.ndarray | None, ...] = ()
+    pedestals: tuple = ()
 
     def at_speed(self, speed: float) -> System:
         """This system with its speed-dependent bearings evaluated at Ω (rad/s); itself if none are."""
@@ -97,16 +107,17 @@ class System:
 
     @property
     def is_isotropic(self) -> bool:
-        """True if every bearing is isotropic, so the coefficients are constant in R."""
-        return all(b.is_isotropic for b in self.bearings)
+        """True if every support (bearings, pedestals' supports) is isotropic: constant coefficients in R."""
+        return all(b.is_isotropic for b in self.bearings) and all(p.support.is_isotropic for p in self.pedestals)
 
     def require_isotropic(self, analysis: str) -> None:
-        """Raise ValueError naming the anisotropic bearings, for constant-coefficient analyses."""
-        bad = [b.node for b in self.bearings if not b.is_isotropic]
+        """Raise ValueError naming the anisotropic supports, for constant-coefficient analyses."""
+        bad = [b.label for b in self.bearings if not b.is_isotropic]
+        bad += [f"pedestal at node {p.node}" for p in self.pedestals if not p.support.is_isotropic]
         if bad:
             raise ValueError(
-                f"{analysis} needs isotropic bearings (kyy = kzz, kzy = -kyz, same for c): the bearings at "
-                f"nodes {bad} are anisotropic, which makes the rotating-frame coefficients periodic. The "
+                f"{analysis} needs isotropic supports (kyy = kzz, kzy = -kyz, same for c): the {', '.join(bad)} "
+                "are anisotropic, which makes the rotating-frame coefficients periodic. The "
                 "analyses of rotorsim.analysis.method (and the CLI) pick the stationary-frame or Floquet formulation."
             )
 
@@ -133,6 +144,12 @@ class System:
         k = self.station_fe_node[node - 1]
         h = self.half
         return np.array([2 * k, 2 * k + 1, h + 2 * k, h + 2 * k + 1])
+
+    @property
+    def translations(self) -> np.ndarray:
+        """Indices within one plane's block of the translational DOFs: every node's Y, then each pedestal's."""
+        shaft = 2 * self.n_fe_nodes
+        return np.concatenate([np.arange(0, shaft, 2), np.arange(shaft, self.half)])
 
     @property
     def user_nodes(self) -> tuple[int, ...]:

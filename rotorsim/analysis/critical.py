@@ -156,9 +156,9 @@ def _group(values: np.ndarray, shapes_info: list) -> list[CriticalSpeed]:
     return out
 
 
-def _plane(q: np.ndarray, half: int) -> str:
-    y = np.sum(np.abs(q[0:half:2]) ** 2)
-    z = np.sum(np.abs(q[half::2]) ** 2)
+def _plane(q: np.ndarray, half: int, translations: np.ndarray) -> str:
+    y = np.sum(np.abs(q[translations]) ** 2)
+    z = np.sum(np.abs(q[half + translations]) ** 2)
     share = y / (y + z) if y + z > 0 else 0.5
     if share >= 0.99:
         return "Y"
@@ -181,7 +181,7 @@ def _eq41(system: System):
     mu, vec = scipy.linalg.eig(np.asarray(system.K), np.asarray(system.N))
     real, cplx = _real_roots(mu)
     speeds = np.sqrt(mu[real].real)
-    info = [{"whirl": "forward", "plane": _plane(vec[:, i], h)} for i in real]
+    info = [{"whirl": "forward", "plane": _plane(vec[:, i], h, system.translations)} for i in real]
     return speeds, info, list(np.sqrt(mu[cplx]))
 
 
@@ -190,7 +190,7 @@ def _eq41_stationary(system: System):
 
     mu, vec = undamped_synchronous(system)
     real, cplx = _real_roots(mu)
-    f = forward_share(vec[:, real], system.half)
+    f = forward_share(vec[:, real], system.half, system.translations)
     info = [{"whirl": _whirl_label(x)} for x in f]
     return np.sqrt(mu[real].real), info, list(np.sqrt(mu[cplx]))
 
@@ -248,7 +248,7 @@ def _eq41_harmonic(system: System, harmonics: int, near: float | None = None):
         # order h + 1 (Q_Y + jQ_Z) and 1 − h (Q_Y − jQ_Z): weigh each order by its translations.
         weight: dict[int, float] = {}
         for hh, Qh in zip(family, Q):
-            y, z = Qh[0:h:2], Qh[h::2]
+            y, z = Qh[system.translations], Qh[h + system.translations]
             weight[hh + 1] = weight.get(hh + 1, 0.0) + float(np.sum(np.abs(y + 1j * z) ** 2))
             weight[1 - hh] = weight.get(1 - hh, 0.0) + float(np.sum(np.abs(y - 1j * z) ** 2))
         order = max(weight, key=weight.get)

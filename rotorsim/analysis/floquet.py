@@ -67,6 +67,9 @@ class PeriodicModel:
     harmonic : (A_0, B_c, B_s) or None
         When A(θ) = A_0 + B_c cos 2θ + B_s sin 2θ exactly (the rotating-frame model), its
         three matrices: evaluating A is then an axpy.
+    translations : ndarray or None
+        Indices within a plane's block of the translations (:attr:`System.translations`);
+        None for every other entry (no pedestals, or a reduced model).
     """
 
     speed: float
@@ -75,6 +78,7 @@ class PeriodicModel:
     half: int
     state: object
     harmonic: tuple | None = None
+    translations: np.ndarray | None = None
 
     def states(self, thetas) -> np.ndarray:
         """A(θ) for an array of θ, shape (len, 2n, 2n)."""
@@ -146,7 +150,8 @@ def rotating_model(system: System, speed: float) -> PeriodicModel:
         return A0 + math.cos(2.0 * theta) * Bc + math.sin(2.0 * theta) * Bs
 
     half = system.half if P is None else P.shape[0] // 2
-    return PeriodicModel(float(speed), "rotating", n, half, state, (A0, Bc, Bs))
+    t = system.translations if P is None else None
+    return PeriodicModel(float(speed), "rotating", n, half, state, (A0, Bc, Bs), t)
 
 
 def stationary_model(system: System, speed: float) -> PeriodicModel:
@@ -198,7 +203,7 @@ def stationary_model(system: System, speed: float) -> PeriodicModel:
     check = state(math.pi / 8) - (A0 + math.cos(math.pi / 4) * Bc + math.sin(math.pi / 4) * Bs)
     if np.max(np.abs(check)) > 1e-9 * np.max(np.abs(a0)):
         raise RuntimeError("stationary-frame coefficients are not of the form A_0 + B_c cos 2θ + B_s sin 2θ")
-    return PeriodicModel(float(speed), "stationary", n, h, state, (A0, Bc, Bs))
+    return PeriodicModel(float(speed), "stationary", n, h, state, (A0, Bc, Bs), system.translations)
 
 
 # --------------------------------------------------------------------------------------
@@ -621,7 +626,8 @@ def floquet_modes(result: FloquetResult, *, samples: int = 64) -> FloquetModes:
     integer = np.round((ratio.imag - lam.imag[None, :]) / (2.0 * speed))
     nu = lam.imag[None, :] + 2.0 * speed * integer  # (m, picks), in the model's frame
     h = model.half
-    Yc, Zc = cq[:, 0:h:2, :], cq[:, h::2, :]  # translations, (m, nodes, picks)
+    t = np.arange(0, h, 2) if model.translations is None else model.translations
+    Yc, Zc = cq[:, t, :], cq[:, h + t, :]  # translations, (m, nodes, picks)
     plus = np.sum(np.abs(Yc + 1j * Zc) ** 2, axis=1)  # (m, picks)
     minus = np.sum(np.abs(Yc - 1j * Zc) ** 2, axis=1)
     total = np.sum(plus + minus, axis=0)

@@ -148,9 +148,8 @@ def response_sweep(system: System, speeds, nodes=None, gravity=STANDARD_GRAVITY)
 
     speeds = np.atleast_1d(np.asarray(speeds, dtype=float))
     nodes = tuple(system.user_nodes if nodes is None else nodes)
-    n_fe = system.n_fe_nodes
     idx = np.array([system.station_fe_node[k - 1] for k in nodes])
-    iy, iz = 2 * idx, 2 * n_fe + 2 * idx
+    iy, iz = 2 * idx, system.half + 2 * idx
     weightless = not any(gravity)
     kind = formulation(system.at_speed(speeds[0])) if speeds.size else formulation(system)
     unb_orders: dict[int, np.ndarray] = {}

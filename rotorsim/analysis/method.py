@@ -106,7 +106,7 @@ def _from_stationary(system: System, speed: float) -> WhirlModes:
     lam, q = _stationary.eigenpairs(system, speed)
     keep = lam.imag > 1e-9 * np.abs(lam) + 1e-12
     lam, q = lam[keep], q[:, keep]
-    f = _stationary.forward_share(q, system.half)
+    f = _stationary.forward_share(q, system.half, system.translations)
     w = lam.imag
     ws = np.where(f >= 0.5, w, -w)
     # Seen from R the forward part whirls at ω − Ω, the backward part at −ω − Ω (backward relative).

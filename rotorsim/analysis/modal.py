@@ -83,7 +83,8 @@ def _relative_direction(system: System, shapes: np.ndarray) -> np.ndarray:
     if system.basis is not None:
         shapes = system.basis @ shapes
         h = shapes.shape[0] // 2
-    y, z = shapes[0:h:2], shapes[h::2]  # translations Y, Z of every node
+    t = system.translations
+    y, z = shapes[t], shapes[h + t]  # translations Y, Z of every node (and pedestal)
     ap = np.sum(np.abs(y + 1j * z) ** 2, axis=0)
     am = np.sum(np.abs(y - 1j * z) ** 2, axis=0)
     total = ap + am

@@ -112,13 +112,14 @@ def eigenpairs(system: System, speed: float) -> tuple[np.ndarray, np.ndarray]:
     return lam, vec[system.ndof :]
 
 
-def forward_share(q: np.ndarray, half: int) -> np.ndarray:
+def forward_share(q: np.ndarray, half: int, translations: np.ndarray | None = None) -> np.ndarray:
     """Share of forward whirl of complex stationary shapes (columns): motion Re(q e^{jωt}), ω > 0.
 
     y + jz = ½(q_y + j q_z) e^{jωt} + ½(q̄_y + j q̄_z) e^{−jωt}: the first part whirls forward.
     Translations only, as in :func:`rotorsim.analysis.modal._relative_direction`.
     """
-    y, z = q[0:half:2], q[half::2]
+    t = np.arange(0, half, 2) if translations is None else translations  # System.translations
+    y, z = q[t], q[half + t]
     fwd = np.sum(np.abs(y + 1j * z) ** 2, axis=0)
     bwd = np.sum(np.abs(y - 1j * z) ** 2, axis=0)
     total = fwd + bwd

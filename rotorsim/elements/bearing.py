@@ -1,4 +1,9 @@
-"""Linear bearings (Sec. 2.3, Eq. 24), constant or tabulated against the spin speed."""
+"""Linear bearings (Sec. 2.3, Eq. 24), constant or tabulated against the spin speed.
+
+Springs, dampers and rigid supports to ground, and a pedestal's support, are the same
+element (a linear stationary-frame force on two DOFs y, z): they go through these
+functions too, only their :attr:`~rotorsim.model.Bearing.kind` differs.
+"""
 
 from __future__ import annotations
 
@@ -6,7 +11,8 @@ import bisect
 
 import numpy as np
 
-from ..model import BEARING_COEFFICIENTS, Bearing
+from ..model import BEARING_COEFFICIENTS, Bearing, ModelError, ModelOptions, ShaftElement
+from .shaft import shaft_matrices
 
 #: Generator of the frame rotation: d/dt R(θ) = Ω R(θ) J on (Y, Z).
 J2 = np.array([[0.0, -1.0], [1.0, 0.0]])
@@ -22,7 +28,7 @@ def _interpolation(bearing: Bearing, speed: float) -> tuple[int, float]:
         if bearing.extrapolation == "error":
             rpm = 30.0 / np.pi
             raise ValueError(
-                f"bearing at node {bearing.node}: spin speed {speed * rpm:.6g} rpm is outside its table "
+                f"{bearing.label}: spin speed {speed * rpm:.6g} rpm is outside its table "
                 f"({low * rpm:.6g} .. {high * rpm:.6g} rpm); extend the table or set extrapolation = 'hold' or 'linear'"
             )
         if bearing.extrapolation == "hold":
@@ -38,7 +44,7 @@ def coefficients_at(bearing: Bearing, speed: float | None = None) -> dict[str, f
     if not bearing.is_speed_dependent:
         return {name: float(getattr(bearing, name)) for name in BEARING_COEFFICIENTS}
     if speed is None:
-        raise ValueError(f"bearing at node {bearing.node} depends on the spin speed: give the speed to evaluate it at")
+        raise ValueError(f"{bearing.label} depends on the spin speed: give the speed to evaluate it at")
     i, w = _interpolation(bearing, float(speed))
     out = {}
     for name in BEARING_COEFFICIENTS:
@@ -51,7 +57,7 @@ def frozen(bearing: Bearing, speed: float | None = None) -> Bearing:
     """The constant bearing with the coefficients of ``bearing`` at spin speed Ω (rad/s)."""
     if not bearing.is_speed_dependent:
         return bearing
-    return Bearing(node=bearing.node, **coefficients_at(bearing, speed))
+    return Bearing(node=bearing.node, **coefficients_at(bearing, speed), kind=bearing.kind)
 
 
 def stationary_coefficients(bearing: Bearing, speed: float | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -81,7 +87,7 @@ def rotating_coefficients(bearing: Bearing, speed: float | None = None) -> tuple
         c = coefficients_at(bearing, speed) if (speed is not None or not bearing.is_speed_dependent) else None
         shown = ", ".join(f"{k}={c[k]:g}" for k in ("kyy", "kzz", "kyz", "kzy", "cyy", "czz")) if c else "tabulated against speed"
         raise ValueError(
-            f"bearing at node {bearing.node} is anisotropic ({shown}): its rotating-frame coefficients are "
+            f"{bearing.label} is anisotropic ({shown}): its rotating-frame coefficients are "
             "periodic, so constant-coefficient analyses do not apply"
         )
     K, C = stationary_coefficients(bearing, speed)
@@ -118,3 +124,44 @@ def deviatoric_in_rotating_frame(K_dev: np.ndarray, C_dev: np.ndarray, theta, sp
     Rt = np.swapaxes(R, -1, -2)
     C_R = Rt @ C_dev @ R
     return Rt @ K_dev @ R + speed * (C_R @ J2), C_R
+
+
+#: A rigid support is a spring this many times stiffer than the stiffest translational diagonal
+#: entry (12 EI / (ℓ³ (1 + φ))) of the finite elements next to its node; see :func:`rigid_support`.
+RIGID_STIFFNESS_FACTOR = 1e3
+
+
+def rigid_stiffness(elements: tuple[ShaftElement, ...], node: int, options: ModelOptions = ModelOptions()) -> float:
+    """Stiffness (N/m) that stands for a rigid support at 1-based ``node`` of the shaft ``elements``.
+
+    Notes
+    -----
+    A penalty, not a constraint: the DOF stays, so the layout of Eq. (25) and every analysis
+    are unchanged.  The stiffness is :data:`RIGID_STIFFNESS_FACTOR` times the largest
+    translational diagonal entry K^e[0, 0], K^e[2, 2] (both planes) of the finite elements
+    touching the node (Eq. 12; 12 EI / (ℓ³ (1 + φ)) for a uniform element).  The support's
+    own deflection is then about 1e-3 of the adjacent element's, which moves the natural
+    frequencies of the model by a relative 1e-5 or less (the lower modes far less:
+    tests/test_support_elements.py), while the eigenvalue spread of K q = λ M q grows by at
+    most the same factor 1e3 (round-off on the lowest frequencies stays ~1e-3 × the limit
+    of :data:`rotorsim.assembly.CONDITION_LIMIT`), instead of the 1e10+ a "very large"
+    number such as 1e20 N/m would add.
+    """
+    if not 1 <= node <= len(elements) + 1:
+        raise ModelError(f"rigid support at node {node}: nodes are 1 .. {len(elements) + 1} for this shaft")
+    touching = []
+    if node >= 2:
+        touching.append((elements[node - 2].split()[-1], (2, 6)))  # its right end
+    if node <= len(elements):
+        touching.append((elements[node - 1].split()[0], (0, 4)))  # its left end
+    diag = [shaft_matrices(e, options).K[i, i] for e, rows in touching for i in rows]
+    return RIGID_STIFFNESS_FACTOR * max(diag)
+
+
+def rigid_support(elements: tuple[ShaftElement, ...], node: int, options: ModelOptions = ModelOptions()) -> Bearing:
+    """A rigid (pinned: translations held, rotations free) support at ``node``, as a very stiff isotropic spring.
+
+    The stiffness is :func:`rigid_stiffness` (its Notes say how it is chosen and why).
+    """
+    k = rigid_stiffness(elements, node, options)
+    return Bearing(node=node, kyy=k, kzz=k, kind="rigid support")

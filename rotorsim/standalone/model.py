@@ -85,6 +85,10 @@ def model_data(scenario, spec: dict) -> ModelData:
             f"{where}: bearings at nodes {aniso} are anisotropic: their rotating-frame coefficients are periodic, which "
             "the standalone FMU's transitions do not cover; build the pythonfmu FMU (rotorsim fmu without --standalone)"
         )
+    if system.pedestals:
+        raise ValueError(
+            f"{where}: pedestals (at nodes {[p.node for p in system.pedestals]}) are not in the standalone FMU yet; use simulate"
+        )
     if system.ndof > MAX_DOF:
         raise ValueError(
             f"{where}: the rotor has {system.ndof} DOFs; the standalone FMU embeds dense matrices up to {MAX_DOF} DOFs "
