@@ -1,0 +1,166 @@
+"""Pedestals: the rotating-frame model against an independently assembled stationary-frame one.
+
+Reference: tests/stationary_model.py assembles an axisymmetric rotor in the stationary frame
+from the printed App. B matrices (not from rotorsim's elements, nor from the rotating frame);
+here it is extended by hand with the pedestals, which in the stationary frame are plain
+masses: m_p ÿ_p + C_p ẏ_p + K_p y_p = K_b (y − y_p) + C_b (ẏ − ẏ_p) (the bearing's reaction).
+rotorsim instead resolves the pedestal's DOFs in R (its kinetic energy seen from R, the
+Coriolis and centripetal terms of a point mass) and lets the bearing act on the relative
+motion.  Both are linear models of the same equations, solved by dense LAPACK on ~46 DOFs
+whose entries span ~10 decades: eigenvalues and responses agree to 1e-9.
+
+- isotropic pedestals: rotating-frame LTI (Eq. 29: stationary roots are λ_R ± jΩ);
+- an anisotropic pedestal support: the stationary-frame LTI path;
+- time domain: `simulate` at constant speed from the steady state stays on the independent
+  model's unbalance orbit (DOP853 at rtol 1e-9: 1e-6 of the orbit), bearing forces included.
+  With isotropic pedestals that orbit is static in R (the pedestals' Coriolis terms do not
+  enter it; the eigenvalue tests pin them); the anisotropic pedestal's backward whirl does
+  move in R, through the periodic coefficients.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+import scipy.linalg
+
+from rotorsim.analysis import stationary
+from rotorsim.analysis.method import ROTATING_LTI, STATIONARY_LTI, formulation, whirl_modes
+from rotorsim.analysis.modal import state_eigenvalues
+from rotorsim.assembly import assemble
+from rotorsim.model import Bearing, Pedestal
+from rotorsim.profiles import SpeedTable
+from rotorsim.simulate import Loads, SolverSettings, simulate
+
+from . import stationary_model as independent
+from .conftest import RPM, round_rotor_on
+
+BEARINGS = (Bearing.isotropic(1, 3e7, 1500.0), Bearing.isotropic(5, 2e7, 800.0))
+
+
+def rotor_on_pedestals(pedestals):
+    return dataclasses.replace(round_rotor_on(BEARINGS), pedestals=tuple(pedestals))
+
+
+def independent_with_pedestals(rotor):
+    """The stationary model of tests/stationary_model.py with pedestal DOFs appended per plane."""
+    on_pedestal = {p.node for p in rotor.pedestals}
+    bare = dataclasses.replace(rotor, bearings=tuple(b for b in rotor.bearings if b.node not in on_pedestal), pedestals=())
+    base = independent.build(bare)
+    n0, h0 = base.M.shape[0], base.M.shape[0] // 2
+    n_p = len(rotor.pedestals)
+    h = h0 + n_p
+    # Old index i -> new index (y block keeps its place, z block shifts by n_p).
+    old_to_new = np.concatenate([np.arange(h0), h + np.arange(h0)])
+    M, C, G, K = (np.zeros((n0 + 2 * n_p,) * 2) for _ in range(4))
+    for A, B in ((M, base.M), (C, base.C), (G, base.G), (K, base.K)):
+        A[np.ix_(old_to_new, old_to_new)] = B
+    wy = np.zeros(n0 + 2 * n_p)
+    wy[old_to_new] = base.weight_y
+    for i, p in enumerate(rotor.pedestals):
+        b = next(b for b in rotor.bearings if b.node == p.node)
+        s = np.array([2 * (p.node - 1), h + 2 * (p.node - 1)])  # shaft (y, z) at the node
+        q = np.array([h0 + i, h + h0 + i])  # pedestal (y, z)
+        Kb = np.array([[b.kyy, b.kyz], [b.kzy, b.kzz]])
+        Cb = np.array([[b.cyy, b.cyz], [b.czy, b.czz]])
+        for A, X in ((K, Kb), (C, Cb)):
+            A[np.ix_(s, s)] += X
+            A[np.ix_(q, q)] += X
+            A[np.ix_(s, q)] -= X
+            A[np.ix_(q, s)] -= X
+        K[np.ix_(q, q)] += [[p.kyy, p.kyz], [p.kzy, p.kzz]]
+        C[np.ix_(q, q)] += [[p.cyy, p.cyz], [p.czy, p.czz]]
+        M[q, q] += p.mass
+        wy[q[0]] += p.mass
+    ecc = [(y, z + n_p, m, ey, ez) for y, z, m, ey, ez in base.ecc_mass]  # y-block rows keep their place
+    return independent.StationaryModel(M, C, G, 0.5 * G, K, ecc, wy, np.zeros_like(wy))
+
+
+ISOTROPIC = (Pedestal.isotropic(1, 40.0, 8e7, 3e3), Pedestal.isotropic(5, 25.0, 5e7, 2e3))
+ANISOTROPIC = (Pedestal(1, 40.0, kyy=8e7, kzz=3e7, kyz=2e6, kzy=-1e6, cyy=3e3, czz=1e3), ISOTROPIC[1])
+
+
+def sorted_roots(lam):
+    return lam[np.lexsort((lam.real, np.round(lam.imag, 6)))]
+
+
+@pytest.mark.parametrize("speed_rpm", [0.0, 6000.0])
+def test_isotropic_pedestals_rotating_frame_equals_independent_stationary_model(speed_rpm):
+    rotor = rotor_on_pedestals(ISOTROPIC)
+    system = assemble(rotor)
+    assert formulation(system) == ROTATING_LTI
+    speed = speed_rpm / RPM
+    lam_rot, _ = state_eigenvalues(system, speed)
+    lam_ref = scipy.linalg.eigvals(independent.state_matrix(independent_with_pedestals(rotor), speed))
+    shifted = lam_rot + 1j * speed  # Eq. (29), conjugates included
+    expected = np.concatenate([shifted, np.conj(shifted)])
+    assert lam_ref.size == lam_rot.size
+    for root in lam_ref:
+        assert np.min(np.abs(expected - root)) <= 1e-9 * abs(root), root
+
+
+@pytest.mark.parametrize("speed_rpm", [0.0, 6000.0])
+def test_anisotropic_pedestal_stationary_lti_equals_independent_model(speed_rpm):
+    rotor = rotor_on_pedestals(ANISOTROPIC)
+    system = assemble(rotor)
+    assert not system.is_isotropic and formulation(system) == STATIONARY_LTI
+    speed = speed_rpm / RPM
+    ours = sorted_roots(scipy.linalg.eigvals(stationary.state_matrix(system, speed)))
+    ref = sorted_roots(scipy.linalg.eigvals(independent.state_matrix(independent_with_pedestals(rotor), speed)))
+    np.testing.assert_allclose(ours, ref, rtol=1e-9)
+    # The dispatching analysis reports the same whirl speeds.
+    ws = whirl_modes(system, speed).stationary_rad_s
+    positive = np.sort(ref.imag[ref.imag > 1e-6])
+    np.testing.assert_allclose(np.sort(np.abs(ws)), positive, rtol=1e-9)
+
+
+def test_unbalance_response_with_pedestals_equals_independent_model():
+    rotor = rotor_on_pedestals(ANISOTROPIC)
+    system = assemble(rotor)
+    speed = 3600 / RPM
+    model = independent_with_pedestals(rotor)
+    F0 = independent.load(model, 0.0, speed, 0.0, gravity=(0.0, 0.0))
+    F90 = independent.load(model, 0.5 * np.pi, speed, 0.0, gravity=(0.0, 0.0))
+    ref = np.linalg.solve(model.K - speed**2 * model.M + 1j * speed * (model.C + speed * model.G), F0 - 1j * F90)
+    Q = stationary.unbalance_response(system, speed)
+    np.testing.assert_allclose(Q, ref, rtol=1e-9, atol=1e-9 * np.abs(ref).max())
+    sag = stationary.gravity_sag(system, speed)
+    np.testing.assert_allclose(sag, np.linalg.solve(model.K, -9.80665 * model.weight_y), rtol=1e-9, atol=1e-9 * np.abs(sag).max())
+
+
+@pytest.mark.parametrize("pedestals", [ISOTROPIC, ANISOTROPIC], ids=["isotropic", "anisotropic"])
+def test_simulate_with_pedestals_stays_on_the_independent_orbit(pedestals):
+    rotor = rotor_on_pedestals(pedestals)
+    system = assemble(rotor)
+    speed = 3600 / RPM
+    model = independent_with_pedestals(rotor)
+    F0 = independent.load(model, 0.0, speed, 0.0, gravity=(0.0, 0.0))
+    F90 = independent.load(model, 0.5 * np.pi, speed, 0.0, gravity=(0.0, 0.0))
+    ref = np.linalg.solve(model.K - speed**2 * model.M + 1j * speed * (model.C + speed * model.G), F0 - 1j * F90)
+    # Start on the reference orbit: at θ = 0 the frames coincide, q_R = q_s and
+    # q̇_R = q̇_s − Ω 𝒥 q_s with q̇_s = Re(jΩ Q) (the "steady" start of simulate ignores anisotropy).
+    h = model.M.shape[0] // 2
+    q0 = ref.real
+    v0 = (1j * speed * ref).real - speed * np.concatenate([-q0[h:], q0[:h]])
+    t = np.linspace(0.0, 0.02, 41)
+    res = simulate(
+        system, SpeedTable.constant(speed), float(t[-1]), t_eval=t, loads=Loads(gravity=(0.0, 0.0)),
+        solver=SolverSettings(method="DOP853", rtol=1e-9), nodes=[1, 3], initial_state=(q0, v0),
+    )  # fmt: skip
+    assert res.status == "ok", res.message
+    theta = speed * res.t
+    for j, node in enumerate((1, 3)):
+        y, z = ref[2 * (node - 1)], ref[h + 2 * (node - 1)]
+        scale = max(abs(y), abs(z))
+        np.testing.assert_allclose(res.stationary.y[:, j], (y * np.exp(1j * theta)).real, atol=1e-6 * scale)
+        np.testing.assert_allclose(res.stationary.z[:, j], (z * np.exp(1j * theta)).real, atol=1e-6 * scale)
+    # The bearing at node 1 acts on the motion relative to its pedestal (DOFs h0, h + h0 of the model).
+    b = BEARINGS[0]
+    h0 = h - len(pedestals)
+    rel = np.array([ref[0] - ref[h0], ref[h] - ref[h + h0]])
+    f = -(b.kyy + 1j * speed * b.cyy) * rel  # isotropic: no cross terms
+    scale = np.abs(f).max()
+    np.testing.assert_allclose(res.bearing_fy[:, 0], (f[0] * np.exp(1j * theta)).real, atol=1e-6 * scale)
+    np.testing.assert_allclose(res.bearing_fz[:, 0], (f[1] * np.exp(1j * theta)).real, atol=1e-6 * scale)
