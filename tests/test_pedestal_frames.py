@@ -16,6 +16,9 @@ whose entries span ~10 decades: eigenvalues and responses agree to 1e-9.
   With isotropic pedestals that orbit is static in R (the pedestals' Coriolis terms do not
   enter it; the eigenvalue tests pin them); the anisotropic pedestal's backward whirl does
   move in R, through the periodic coefficients.
+- an asymmetric rotor: on isotropic pedestals the stationary-frame Floquet multipliers equal
+  −e^{λT} of the rotating-frame eigenvalues; on an anisotropic pedestal the rotating- and
+  stationary-frame Floquet growth rates agree (two formulations of one model).
 """
 
 from __future__ import annotations
@@ -26,8 +29,9 @@ import numpy as np
 import pytest
 import scipy.linalg
 
+from rotorsim.analysis import floquet as fq
 from rotorsim.analysis import stationary
-from rotorsim.analysis.method import ROTATING_LTI, STATIONARY_LTI, formulation, whirl_modes
+from rotorsim.analysis.method import FLOQUET, ROTATING_LTI, STATIONARY_LTI, formulation, whirl_modes
 from rotorsim.analysis.modal import state_eigenvalues
 from rotorsim.assembly import assemble
 from rotorsim.model import Bearing, Pedestal
@@ -35,7 +39,7 @@ from rotorsim.profiles import SpeedTable
 from rotorsim.simulate import Loads, SolverSettings, simulate
 
 from . import stationary_model as independent
-from .conftest import RPM, round_rotor_on
+from .conftest import RPM, round_rotor_on, small_asymmetric_rotor
 
 BEARINGS = (Bearing.isotropic(1, 3e7, 1500.0), Bearing.isotropic(5, 2e7, 800.0))
 
@@ -164,3 +168,36 @@ def test_simulate_with_pedestals_stays_on_the_independent_orbit(pedestals):
     scale = np.abs(f).max()
     np.testing.assert_allclose(res.bearing_fy[:, 0], (f[0] * np.exp(1j * theta)).real, atol=1e-6 * scale)
     np.testing.assert_allclose(res.bearing_fz[:, 0], (f[1] * np.exp(1j * theta)).real, atol=1e-6 * scale)
+
+
+def _asymmetric_on_pedestals(pedestal):
+    iso = (Bearing.isotropic(1, 4e6, 300.0), Bearing.isotropic(3, 5e6, 400.0))
+    return dataclasses.replace(small_asymmetric_rotor(iso), pedestals=(pedestal, Pedestal.isotropic(3, 6.0, 2e7, 200.0)))
+
+
+def test_asymmetric_rotor_on_isotropic_pedestals_stationary_floquet_equals_rotating_lti():
+    """An asymmetric rotor on isotropic pedestals is time-invariant in R (constant coefficients)
+    and periodic in the stationary frame, where the whole model (pedestal DOFs included) is turned:
+    the stationary-frame Floquet multipliers must be −e^{λT} of the rotating-frame eigenvalues
+    (the frames differ by T(π) = −I after half a revolution), to the monodromy's 1e-8."""
+    system = assemble(_asymmetric_on_pedestals(Pedestal.isotropic(1, 8.0, 3e7, 300.0)))
+    assert formulation(system) == ROTATING_LTI
+    speed = 2300 / RPM
+    lam, _ = state_eigenvalues(system, speed)
+    result = fq.floquet(system, speed, frame="stationary", tol=1e-8)
+    expected = -np.exp(lam * np.pi / speed)
+    mu = result.multipliers
+    assert np.max(np.abs(mu - expected[fq._match(mu, expected)])) <= 1e-7
+
+
+def test_asymmetric_rotor_on_an_anisotropic_pedestal_rotating_and_stationary_floquet_agree():
+    """Periodic in both frames: the Floquet growth rates of the rotating-frame model (the
+    pedestal's deviatoric support turned into R) and of the stationary-frame one (the rotor's
+    matrices turned) are two formulations of the same equations: 1e-6 of the largest |Re λ|."""
+    system = assemble(_asymmetric_on_pedestals(Pedestal(1, 8.0, kyy=3e7, kzz=1e7, cyy=300.0, czz=100.0)))
+    assert formulation(system) == FLOQUET
+    speed = 2300 / RPM
+    rot = np.sort(fq.floquet(system, speed, frame="rotating", tol=1e-8).exponents.real)
+    sta = np.sort(fq.floquet(system, speed, frame="stationary", tol=1e-8).exponents.real)
+    assert np.max(np.abs(rot - sta)) <= 1e-6 * np.abs(rot).max()
+    assert whirl_modes(system, speed).method.startswith("Floquet")
