@@ -148,6 +148,8 @@ def fmu_settings(scenario: Scenario, drive: str | None = None) -> FmuSettings:
         raise rd.error("fmu.modes", f"must be 0 (full model) .. {half} for this mesh, got {modes}")
     if modes and not all(b.is_isotropic for b in scenario.rotor.bearings):
         raise rd.error("fmu.modes", "the reduced model needs isotropic bearings; use modes = 0")
+    if scenario.rotor.pedestals:
+        raise rd.error("pedestals", "the FMU does not take pedestals yet (its bearing-force outputs); use rotorsim simulate")
     step = f["step"] or (1.0 / run.sample_rate if run else 1e-3)
     stop = f["stop_time"] or (run.duration if run else 1.0)
     if step > stop:

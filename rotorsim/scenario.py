@@ -824,7 +824,7 @@ def run_settings(scenario: Scenario) -> RunSettings:
         if f[key] is not None and key not in _PROFILE_KEYS[profile]:
             raise rd.error(f"simulation.{key}", f"does not apply to profile = {profile!r}")
 
-    half = 2 * (sum(e.subdivisions for e in scenario.rotor.elements) + 1)
+    half = 2 * (sum(e.subdivisions for e in scenario.rotor.elements) + 1) + len(scenario.rotor.pedestals)
     if f["modes"] > half:
         raise rd.error("simulation.modes", f"must be 0 (full model) .. {half} for this mesh, got {f['modes']}")
 
@@ -856,6 +856,8 @@ def run_settings(scenario: Scenario) -> RunSettings:
     if not scenario.rotor.bearings or not all(b.is_isotropic for b in scenario.rotor.bearings):
         if f["modes"] and scenario.rotor.bearings:
             raise rd.error("simulation.modes", "the reduced model needs isotropic bearings; use modes = 0")
+    if f["modes"] and not all(p.support.is_isotropic for p in scenario.rotor.pedestals):
+        raise rd.error("simulation.modes", "the reduced model needs isotropic pedestals; use modes = 0")
     return RunSettings(kin, f["duration"], f["sample_rate"], f["modes"], loads, solver, f["initial"], f["amplitude_limit"], nodes)
 
 

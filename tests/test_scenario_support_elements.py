@@ -128,3 +128,19 @@ def test_anisotropic_bearing_on_a_pedestal_is_refused_naming_it():
     with pytest.raises(ScenarioError) as info:
         loads(text, "bad.toml")
     assert info.value.key == "bearings[1]" and "sits on pedestals[1] and is anisotropic" in info.value.problem
+
+
+def test_reduced_simulation_and_fmu_refuse_what_they_cannot_model():
+    from rotorsim.scenario import run_settings
+
+    sim = '\n[simulation]\nduration = 0.1\nprofile = "constant"\nspeed_rpm = 1000\nmodes = 2\n'
+    with pytest.raises(ScenarioError) as info:
+        run_settings(loads(BASE + "[[pedestals]]\nnode = 1\nmass = 40.0\nkyy = 8e7\nkzz = 3e7\n" + sim, "bad.toml"))
+    assert info.value.key == "simulation.modes" and "isotropic pedestals" in info.value.problem
+    iso = BASE + "[[pedestals]]\nnode = 1\nmass = 40.0\nk = 8e7\n"
+    assert run_settings(loads(iso + sim, "ok.toml")).modes == 2
+    from rotorsim.fmubuild import fmu_settings
+
+    with pytest.raises(ScenarioError) as info:
+        fmu_settings(loads(iso, "ped.toml"))
+    assert info.value.key == "pedestals" and "does not take pedestals" in info.value.problem
