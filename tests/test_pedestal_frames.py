@@ -16,6 +16,8 @@ whose entries span ~10 decades: eigenvalues and responses agree to 1e-9.
   With isotropic pedestals that orbit is static in R (the pedestals' Coriolis terms do not
   enter it; the eigenvalue tests pin them); the anisotropic pedestal's backward whirl does
   move in R, through the periodic coefficients.
+- a run-up (Ω̇ ≠ 0) from the sag: `simulate` against a solve_ivp integration of the
+  independent model: 1e-5 of the largest radius;
 - an asymmetric rotor: on isotropic pedestals the stationary-frame Floquet multipliers equal
   −e^{λT} of the rotating-frame eigenvalues; on an anisotropic pedestal the rotating- and
   stationary-frame Floquet growth rates agree (two formulations of one model).
@@ -201,3 +203,38 @@ def test_asymmetric_rotor_on_an_anisotropic_pedestal_rotating_and_stationary_flo
     sta = np.sort(fq.floquet(system, speed, frame="stationary", tol=1e-8).exponents.real)
     assert np.max(np.abs(rot - sta)) <= 1e-6 * np.abs(rot).max()
     assert whirl_modes(system, speed).method.startswith("Floquet")
+
+
+def test_runup_with_pedestals_equals_the_independent_stationary_model():
+    """A speed ramp (Ω̇ ≠ 0: the Ω̇ H q terms, the pedestals' included) from rest with the sag:
+    `simulate` in R against a DOP853 integration of the independent stationary model with
+    pedestals (rtol 1e-10 and 1e-8): 1e-5 of the largest radius, every sample."""
+    from scipy.integrate import solve_ivp
+
+    rotor = rotor_on_pedestals(ISOTROPIC)
+    system = assemble(rotor)
+    profile = SpeedTable.ramp(0.0, 3000 / RPM, 3000 / RPM / 0.03)  # 1e5 rpm/s, then held
+    t = np.linspace(0.0, 0.04, 81)
+    solver = SolverSettings(method="DOP853", rtol=1e-10, atol=1e-15)
+    res = simulate(system, profile, float(t[-1]), t_eval=t, initial="sag", solver=solver, nodes=[1, 3, 5])
+    assert res.status == "ok", res.message
+    model = independent_with_pedestals(rotor)
+    n = model.M.shape[0]
+    Mi = np.linalg.inv(model.M)
+    MiC, MiG, MiK, MiH = (Mi @ A for A in (model.C, model.G, model.K, model.H))
+
+    def rhs(time, x):
+        speed, accel, theta = profile.state(time)
+        q, v = x[:n], x[n:]
+        F = Mi @ independent.load(model, theta, speed, accel)
+        return np.concatenate([v, F - (MiC + speed * MiG) @ v - (MiK + accel * MiH) @ q])
+
+    q0 = np.linalg.solve(model.K, -9.80665 * model.weight_y)
+    sol = solve_ivp(rhs, (t[0], t[-1]), np.concatenate([q0, np.zeros(n)]), method="DOP853", t_eval=t, rtol=1e-8, atol=1e-14)
+    assert sol.success
+    h = n // 2
+    rows = [2 * (k - 1) for k in (1, 3, 5)]
+    y, z = sol.y[rows].T, sol.y[[h + r for r in rows]].T
+    scale = np.hypot(y, z).max()
+    np.testing.assert_allclose(res.stationary.y, y, atol=1e-5 * scale)
+    np.testing.assert_allclose(res.stationary.z, z, atol=1e-5 * scale)
