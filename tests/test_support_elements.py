@@ -28,6 +28,7 @@ import math
 import numpy as np
 import pytest
 
+from rotorsim.analysis.critical import critical_speeds
 from rotorsim.analysis.method import whirl_modes
 from rotorsim.analysis.modal import whirl
 from rotorsim.assembly import assemble
@@ -114,6 +115,11 @@ def test_rotor_on_pedestals_two_dof_closed_form():
         ws = whirl_modes(system, speed).stationary_rad_s
         for w in expected:
             assert _close_to_any(ws, w, 5e-5), (speed, w, np.sort(np.abs(ws))[:8])
+    # No gyroscopic coupling in these modes: the critical speeds of Eq. 41 (the pedestals whirl
+    # with the rotor, their centripetal N = m_p) are the same two frequencies.
+    crit = critical_speeds(system)
+    for w in expected:
+        assert _close_to_any(crit, w, 5e-5), (w, crit[:6])
 
 
 def test_spring_equals_the_isotropic_bearing_it_replaces():
