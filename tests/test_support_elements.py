@@ -160,3 +160,24 @@ def test_damper_log_decrement_one_dof_closed_form():
     i = np.argmin(np.abs(modes.whirl_speeds - wn * math.sqrt(1 - zeta**2)))
     assert modes.whirl_speeds[i] == pytest.approx(wn * math.sqrt(1 - zeta**2), rel=5e-5)
     assert modes.log_decrements[i] == pytest.approx(delta, rel=5e-5)
+
+
+def test_rigid_supports_keep_the_conditioning(uniform_scenario, general_scenario):
+    """The documented bound: replacing the paper rotors' bearings by rigid supports grows the eigenvalue
+    spread of K q = λ M q by at most RIGID_STIFFNESS_FACTOR (measured: ×30 and ×11), far from the
+    warning limit, and assembles without an IllConditionedWarning."""
+    import dataclasses
+    import warnings
+
+    from rotorsim.assembly import CONDITION_LIMIT, conditioning
+
+    for scenario in (uniform_scenario, general_scenario):
+        rotor = scenario.rotor
+        rigid = dataclasses.replace(
+            rotor, bearings=tuple(rigid_support(rotor.elements, b.node, rotor.options) for b in rotor.bearings)
+        )
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            spread = conditioning(assemble(rigid))[1]
+        before = conditioning(assemble(rotor))[1]
+        assert before < spread <= RIGID_STIFFNESS_FACTOR * before and spread < 1e-3 * CONDITION_LIMIT

@@ -141,11 +141,11 @@ def rigid_stiffness(elements: tuple[ShaftElement, ...], node: int, options: Mode
     translational diagonal entry K^e[0, 0], K^e[2, 2] (both planes) of the finite elements
     touching the node (Eq. 12; 12 EI / (ℓ³ (1 + φ)) for a uniform element).  The support's
     own deflection is then about 1e-3 of the adjacent element's, which moves the natural
-    frequencies of the model by a relative 1e-5 or less (the lower modes far less:
-    tests/test_support_elements.py), while the eigenvalue spread of K q = λ M q grows by at
-    most the same factor 1e3 (round-off on the lowest frequencies stays ~1e-3 × the limit
-    of :data:`rotorsim.assembly.CONDITION_LIMIT`), instead of the 1e10+ a "very large"
-    number such as 1e20 N/m would add.
+    frequencies by a relative ~1e-3 (ℓ/L)³ for elements of length ℓ on a span L (1.6e-5 for a
+    Jeffcott shaft of four elements, ~1e-7 with twenty: tests/test_support_elements.py), while
+    the eigenvalue spread of K q = λ M q grows by at most the same factor (the paper's rotors:
+    ×30 and ×11, far below :data:`rotorsim.assembly.CONDITION_LIMIT`), where a "very large"
+    number such as 1e20 N/m would add ten decades.
     """
     if not 1 <= node <= len(elements) + 1:
         raise ModelError(f"rigid support at node {node}: nodes are 1 .. {len(elements) + 1} for this shaft")
