@@ -17,6 +17,9 @@ References, and why each tolerance is what it is:
   flexibility moves the roots by ~1e-5: 5e-5.
 - A damper to ground: the log decrement of a mass-spring-damper, δ = 2πζ/sqrt(1 − ζ²),
   ζ = c / (2 sqrt(k m)), same rigid-rotor set-up: 5e-5.
+- Time domain: the damped Jeffcott rotor's steady orbit, m e Ω² / |k − m Ω² + j c Ω|, reached
+  by `simulate` from rest: 1e-6.
+- Rigid supports keep the paper rotors' conditioning within the documented factor.
 - Invariants (exact up to round-off, 1e-12): a spring is the bearing with the same
   stiffness; a point mass is the symmetric disk with the same mass and inertias.
 """
@@ -181,3 +184,39 @@ def test_rigid_supports_keep_the_conditioning(uniform_scenario, general_scenario
             spread = conditioning(assemble(rigid))[1]
         before = conditioning(assemble(rotor))[1]
         assert before < spread <= RIGID_STIFFNESS_FACTOR * before and spread < 1e-3 * CONDITION_LIMIT
+
+
+def test_simulate_jeffcott_with_damper_and_rigid_supports_reaches_the_closed_form_orbit():
+    """Time domain: a disk with eccentricity e at mid-span of a light shaft on rigid supports, with a
+    damper c to ground at the disk, started at rest at constant speed Ω = ω_n / 2.  Once the transient
+    has decayed (ζ ω_n t = 17: e^-17) the orbit radius is the Jeffcott closed form
+    m e Ω² / |k − m Ω² + j c Ω| (k, m with the corrections of the Jeffcott test above): 1e-6
+    (measured 4e-8: the decay's e^-17 and the Rayleigh mass's second-order residual)."""
+    from rotorsim.profiles import SpeedTable
+    from rotorsim.simulate import Loads, simulate
+
+    light = Material("light steel", 2.078e11, 78.06, 0.3)
+    L, r, m, e = 1.0, 0.01, 100.0, 1e-4
+    elements = tuple(ShaftElement.round(L / 4, r, light) for _ in range(4))
+    EI = light.young_modulus * math.pi * r**4 / 4
+    k = 1.0 / (L**3 / (48 * EI) + 1.0 / (2 * rigid_stiffness(elements, 1, EULER)))
+    m_eff = m + 17 / 35 * light.density * math.pi * r**2 * L
+    wn = math.sqrt(k / m_eff)
+    c = 2 * 0.2 * math.sqrt(k * m_eff)  # ζ = 0.2
+    supports = (rigid_support(elements, 1, EULER), rigid_support(elements, 5, EULER), Bearing.damper(3, c))
+    system = assemble(Rotor(elements, (Disk(3, m, eccentricity=(e, 0.0)),), supports, EULER))
+    speed = wn / 2
+    duration = 17 / (0.2 * wn)
+    res = simulate(
+        system,
+        SpeedTable.constant(speed),
+        duration,
+        sample_rate=200.0,
+        initial="rest",
+        loads=Loads(gravity=(0.0, 0.0)),
+        nodes=[3],
+    )
+    assert res.status == "ok", res.message
+    expected = m * e * speed**2 / abs(k - m_eff * speed**2 + 1j * c * speed)
+    radius = np.hypot(res.stationary.y[-20:, 0], res.stationary.z[-20:, 0])
+    np.testing.assert_allclose(radius, expected, rtol=1e-6)
