@@ -138,8 +138,8 @@ def rigid_stiffness(elements: tuple[ShaftElement, ...], node: int, options: Mode
     -----
     A penalty, not a constraint: the DOF stays, so the layout of Eq. (25) and every analysis
     are unchanged.  The stiffness is :data:`RIGID_STIFFNESS_FACTOR` times the largest
-    translational diagonal entry K^e[0, 0], K^e[2, 2] (both planes) of the finite elements
-    touching the node (Eq. 12; 12 EI / (ℓ³ (1 + φ)) for a uniform element).  The support's
+    translational diagonal entry (Y and Z at the node's end: K^e[0, 0], K^e[4, 4] or
+    K^e[2, 2], K^e[6, 6]) of the finite elements touching the node (Eq. 12; 12 EI / (ℓ³ (1 + φ)) for a uniform element).  The support's
     own deflection is then about 1e-3 of the adjacent element's, which moves the natural
     frequencies by a relative ~1e-3 (ℓ/L)³ for elements of length ℓ on a span L (1.6e-5 for a
     Jeffcott shaft of four elements, ~1e-7 with twenty: tests/test_support_elements.py), while
