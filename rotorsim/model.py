@@ -196,8 +196,9 @@ class PointMass:
 
 
 #: What a support element is, for its name in messages, outputs and scenario keys: a bearing,
-#: a spring or a damper to ground (stationary frame), a rigid (very stiff) support.
-SUPPORT_KINDS = ("bearing", "spring", "damper", "rigid support")
+#: a spring or a damper to ground (stationary frame), a rigid (very stiff) support, the
+#: support of a pedestal to ground (:attr:`Pedestal.support`).
+SUPPORT_KINDS = ("bearing", "spring", "damper", "rigid support", "pedestal support")
 
 #: Names of a bearing's coefficients, stiffness (N/m) then damping (N s/m), stationary frame.
 BEARING_COEFFICIENTS = ("kyy", "kyz", "kzy", "kzz", "cyy", "cyz", "czy", "czz")
@@ -233,7 +234,7 @@ class Bearing:
     extrapolation : {"error", "hold", "linear"}
         Outside the table's speeds: a ValueError naming the bearing and the range
         (default), the end values held, or the end segments extended linearly.
-    kind : {"bearing", "spring", "damper", "rigid support"}
+    kind : {"bearing", "spring", "damper", "rigid support", "pedestal support"}
         What the element is in the machine (:data:`SUPPORT_KINDS`): the physics is the same
         (a linear stationary-frame force on the node), the name is the one used in
         messages.  Build springs, dampers and rigid supports with :meth:`spring`,
@@ -381,7 +382,7 @@ class Pedestal:
     def support(self) -> Bearing:
         """The pedestal's support to ground as a bearing-like element (same physics, Eq. 24)."""
         names = ("kyy", "kzz", "kyz", "kzy", "cyy", "czz", "cyz", "czy")
-        return Bearing(node=self.node, **{n: getattr(self, n) for n in names})
+        return Bearing(node=self.node, **{n: getattr(self, n) for n in names}, kind="pedestal support")
 
     @property
     def inertia(self) -> Disk:
