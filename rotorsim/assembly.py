@@ -444,7 +444,7 @@ def deflected_shape(system: System, q: np.ndarray, points_per_element: int = 8) 
     xi = np.linspace(0.0, 1.0, points_per_element + 1)
     xs, ys, zs = [system.node_x[:1]], [], []
     for e, element in enumerate(fe_elements):
-        y, z = deflection(element, system.rotor.options, q[element_dofs(e, n_fe)], xi)
+        y, z = deflection(element, system.rotor.options, q[element_dofs(e, n_fe, len(system.pedestals))], xi)
         first = 0 if e == 0 else 1
         xs.append(system.node_x[e] + xi[1:] * element.length)
         ys.append(y[first:])

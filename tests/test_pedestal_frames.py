@@ -238,3 +238,23 @@ def test_runup_with_pedestals_equals_the_independent_stationary_model():
     scale = np.hypot(y, z).max()
     np.testing.assert_allclose(res.stationary.y, y, atol=1e-5 * scale)
     np.testing.assert_allclose(res.stationary.z, z, atol=1e-5 * scale)
+
+
+def test_mode_shapes_with_pedestals_pass_through_the_shaft_nodes():
+    """Invariant: the interpolated shape (element shape functions) passes through the shaft's nodal
+    values, which follow the shaft's own DOFs and not the pedestals' appended after them; the mode-shape
+    plot takes the same DOFs (a Figure with one axis per mode)."""
+    from rotorsim import plot
+    from rotorsim.analysis.modal import whirl
+    from rotorsim.assembly import deflected_shape
+
+    system = assemble(rotor_on_pedestals(ISOTROPIC))
+    rng = np.random.default_rng(1)
+    q = rng.normal(size=system.ndof) + 1j * rng.normal(size=system.ndof)
+    x, Y, Z = deflected_shape(system, q, points_per_element=5)
+    h, shaft = system.half, 2 * system.n_fe_nodes
+    at_nodes = np.searchsorted(x, system.node_x - 1e-12)
+    np.testing.assert_allclose(Y[at_nodes], q[0:shaft:2], atol=1e-12)
+    np.testing.assert_allclose(Z[at_nodes], q[h : h + shaft : 2], atol=1e-12)
+    fig = plot.mode_shapes(system, whirl(system, 300.0), count=2)
+    assert len(fig.axes) == 2
