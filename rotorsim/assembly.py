@@ -51,8 +51,12 @@ def _check(rotor: Rotor) -> None:
             if not 1 <= item.node <= rotor.n_nodes:
                 raise ModelError(f"{kind} at node {item.node}: nodes are 1 .. {rotor.n_nodes} for this shaft")
     # A Rotor built in code skips the scenario loader's checks: nan or inf would spread silently.
-    parts = [(f"shaft element {i}", e) for i, e in enumerate(rotor.elements, start=1)]
-    parts += [(f"material {e.material.name!r} of shaft element {i}", e.material) for i, e in enumerate(rotor.elements, start=1)]
+    parts = [(f"shaft element {i}", e) for i, x in enumerate(rotor.elements, start=1) for e in (x, *x.layers)]
+    parts += [
+        (f"material {e.material.name!r} of shaft element {i}", e.material)
+        for i, x in enumerate(rotor.elements, start=1)
+        for e in (x, *x.layers)
+    ]
     parts += [(f"disk at node {d.node}", d) for d in rotor.disks] + [(f"bearing at node {b.node}", b) for b in rotor.bearings]
     for what, part in parts:
         for name, value in vars(part).items():
@@ -84,18 +88,19 @@ def assemble(rotor: Rotor, bearing_speed: float | None = None) -> System:
     for e, element in enumerate(fe_elements):
         idx = element_dofs(e, n_fe)
         ix = np.ix_(idx, idx)
-        m = shaft_matrices(element, options)
-        M[ix] += m.M
-        W[ix] += m.W
-        N[ix] += m.N
-        K[ix] += m.K
-        C[ix] += m.C
-        K_hyst[ix] += m.K_hyst
-        K_loss[ix] += m.K_loss
-        U[idx] += m.U
-        V[idx] += m.V
-        L_Y[idx] += m.L_Y
-        L_Z[idx] += m.L_Z
+        for part in (element, *element.layers):  # layers in parallel: same DOFs
+            m = shaft_matrices(part, options)
+            M[ix] += m.M
+            W[ix] += m.W
+            N[ix] += m.N
+            K[ix] += m.K
+            C[ix] += m.C
+            K_hyst[ix] += m.K_hyst
+            K_loss[ix] += m.K_loss
+            U[idx] += m.U
+            V[idx] += m.V
+            L_Y[idx] += m.L_Y
+            L_Z[idx] += m.L_Z
         node_x[e + 1] = node_x[e] + element.length
 
     for disk in rotor.disks:
@@ -368,7 +373,7 @@ def _warn_if_ill_conditioned(system: System) -> None:
 def _polar(rotor: Rotor) -> list[float]:
     """Polar mass moments: the disks' ρIx and each element's ρ(Iy + Iz) ℓ (kg m²)."""
     out = [d.Ix for d in rotor.disks]
-    out += [e.material.density * (e.Iy + e.Iz) * e.length for e in rotor.elements]
+    out += [e.material.density * (e.Iy + e.Iz) * e.length for x in rotor.elements for e in (x, *x.layers)]
     return out
 
 

@@ -704,6 +704,23 @@ def cmd_demo(args) -> None:
     _emit(args, summary, "\n".join(rows))
 
 
+def cmd_import_ross(args) -> None:
+    """A rotor saved by ROSS (``Rotor.save``) as a rotorsim scenario (:func:`rotorsim.ross.scenario_text`)."""
+    from pathlib import Path
+
+    from .ross import scenario_text
+    from .safeio import atomic_output, check_output
+
+    check_output(args.out)  # before the work: an existing file without --force is refused
+    text = scenario_text(args.rotor)
+    with atomic_output(args.out) as written:
+        Path(written.temporary).write_text(text, encoding="utf-8")
+    if args.json:
+        print(json.dumps({"rotor": args.rotor, "scenario": args.out}))
+    else:
+        print(f"wrote {args.out} (from the ROSS rotor {args.rotor})")
+
+
 def _common(s, csv=False) -> None:
     """Options every command shares: the unit, --json, and (analyses) --csv."""
     s.add_argument(
@@ -845,6 +862,19 @@ def build_parser() -> argparse.ArgumentParser:
     _force(s)
     _window(s)
     s.set_defaults(func=cmd_replay)
+    s = sub.add_parser(
+        "import-ross",
+        help="convert a rotor saved by ROSS (rotor.save('rotor.toml')) into a scenario",
+        description="Convert a rotor saved by ROSS (ross-rotordynamics, rotor.save('rotor.toml')) into a rotorsim "
+        "scenario: shaft elements, disks, point masses, bearings and seals (constant or tabulated against speed). "
+        "Elements rotorsim does not model are refused by name. See docs/ross-import.md.",
+        epilog=EPILOG,
+    )
+    s.add_argument("rotor", metavar="ROTOR.toml", help="a rotor file written by ROSS's Rotor.save")
+    s.add_argument("-o", "--out", required=True, metavar="SCENARIO.toml", help="the scenario to write")
+    s.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    _force(s)
+    s.set_defaults(func=cmd_import_ross)
     from .standalone.cli import add_standalone_options
 
     s = add_fmu_command(sub)
@@ -860,7 +890,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _inputs(args) -> list[str]:
     """The files a command reads: no output may be one of them (compared by inode)."""
-    return [p for p in (getattr(args, "scenario", None), getattr(args, "log", None)) if isinstance(p, str)]
+    names = ("scenario", "log", "rotor")
+    return [p for p in (getattr(args, name, None) for name in names) if isinstance(p, str)]
 
 
 def _interrupted(exc: BaseException) -> str:

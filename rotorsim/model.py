@@ -88,6 +88,11 @@ class ShaftElement:
         rotating frame (m), linear along the element, Eq. (21).
     subdivisions : int
         Number of equal finite elements this element is meshed into.
+    layers : tuple of ShaftElement
+        Further sections of the same length between the same two nodes, assembled in
+        parallel with this one (their matrices add): a sleeve or a hub modelled as a
+        concentric shaft layer, as ROSS's elements sharing a node number.  A layer has no
+        layers or subdivisions of its own (it is meshed with this element).
     """
 
     length: float
@@ -101,6 +106,15 @@ class ShaftElement:
     loss_factor: float = 0.0
     eccentricity: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
     subdivisions: int = 1
+    layers: tuple[ShaftElement, ...] = ()
+
+    def __post_init__(self):
+        for layer in self.layers:
+            if layer.layers or layer.subdivisions != 1 or layer.length != self.length:
+                raise ModelError(
+                    f"a layer of a shaft element must have its length ({self.length} m), no subdivisions and no "
+                    f"layers of its own; got length {layer.length} m, subdivisions {layer.subdivisions}"
+                )
 
     @classmethod
     def round(cls, length: float, radius: float, material: Material, **kwargs) -> ShaftElement:
@@ -115,6 +129,10 @@ class ShaftElement:
         if n == 1:
             return [self]
         y0, z0, y1, z1 = self.eccentricity
+        layer_parts = [
+            ShaftElement(**{**{f: getattr(layer, f) for f in _ELEMENT_FIELDS}, "subdivisions": n}).split()
+            for layer in self.layers
+        ]
         parts = []
         for i in range(n):
             a, b = i / n, (i + 1) / n
@@ -131,9 +149,16 @@ class ShaftElement:
                     internal_viscous=self.internal_viscous,
                     loss_factor=self.loss_factor,
                     eccentricity=ecc,
+                    layers=tuple(lp[i] for lp in layer_parts),
                 )
             )
         return parts
+
+
+_ELEMENT_FIELDS = (
+    "length", "area", "Iy", "Iz", "material", "shear_factor", "principal_angle", "internal_viscous", "loss_factor",
+    "eccentricity",
+)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -168,6 +193,9 @@ BEARING_COEFFICIENTS = ("kyy", "kyz", "kzy", "kzz", "cyy", "cyz", "czy", "czz")
 #: What a speed-dependent bearing does outside its table: refuse, hold the end values, or
 #: extend the end segments linearly.
 BEARING_EXTRAPOLATION = ("error", "hold", "linear")
+#: How a speed-dependent bearing's table is read between its speeds: piecewise linear, or
+#: the shape-preserving piecewise cubic Hermite interpolant (PCHIP, ROSS's default).
+BEARING_INTERPOLATION = ("linear", "pchip")
 
 
 @dataclass(frozen=True)
@@ -181,7 +209,7 @@ class Bearing:
 
     Coefficients are constant, or tabulated against the spin speed: with ``speeds``
     (rad/s, strictly increasing) each coefficient is a tuple of as many values (or one
-    number, the same at every speed), interpolated linearly in between
+    number, the same at every speed), interpolated linearly in between, or by PCHIP
     (:func:`rotorsim.elements.bearing.stationary_coefficients`).
 
     Parameters
@@ -196,7 +224,12 @@ class Bearing:
         Spin speeds Ω of the table (rad/s); empty for constant coefficients.
     extrapolation : {"error", "hold", "linear"}
         Outside the table's speeds: a ValueError naming the bearing and the range
-        (default), the end values held, or the end segments extended linearly.
+        (default), the end values held, or the end segments extended linearly (with
+        ``interpolation = "pchip"``: along the interpolant's end slopes).
+    interpolation : {"linear", "pchip"}
+        Between the table's speeds: piecewise linear (default), or the shape-preserving
+        piecewise cubic Hermite interpolant of Fritsch and Carlson (``scipy.interpolate.
+        PchipInterpolator``; linear with two speeds), as ROSS's default.
     """
 
     node: int
@@ -210,12 +243,17 @@ class Bearing:
     czy: float | tuple[float, ...] = 0.0
     speeds: tuple[float, ...] = ()
     extrapolation: str = "error"
+    interpolation: str = "linear"
 
     def __post_init__(self):
         where = f"bearing at node {self.node}"
         if self.extrapolation not in BEARING_EXTRAPOLATION:
             raise ModelError(
                 f"{where}: extrapolation must be one of {', '.join(BEARING_EXTRAPOLATION)}, got {self.extrapolation!r}"
+            )
+        if self.interpolation not in BEARING_INTERPOLATION:
+            raise ModelError(
+                f"{where}: interpolation must be one of {', '.join(BEARING_INTERPOLATION)}, got {self.interpolation!r}"
             )
         speeds = tuple(float(s) for s in self.speeds)
         object.__setattr__(self, "speeds", speeds)
@@ -234,7 +272,9 @@ class Bearing:
             object.__setattr__(self, name, values)
 
     @classmethod
-    def isotropic(cls, node: int, k, c=0.0, k_yz=0.0, c_yz=0.0, speeds=(), extrapolation="error") -> Bearing:
+    def isotropic(
+        cls, node: int, k, c=0.0, k_yz=0.0, c_yz=0.0, speeds=(), extrapolation="error", interpolation="linear"
+    ) -> Bearing:
         """Isotropic bearing of Eq. (24): k = kyy = kzz, k_yz = −k_zy, c and c_yz alike (numbers or tables)."""
 
         def minus(x):
@@ -242,7 +282,7 @@ class Bearing:
 
         return cls(
             node=node, kyy=k, kzz=k, kyz=k_yz, kzy=minus(k_yz), cyy=c, czz=c, cyz=c_yz, czy=minus(c_yz),
-            speeds=tuple(speeds), extrapolation=extrapolation,
+            speeds=tuple(speeds), extrapolation=extrapolation, interpolation=interpolation,
         )  # fmt: skip
 
     @property
@@ -316,4 +356,6 @@ class Rotor:
     @property
     def is_axisymmetric(self) -> bool:
         """True if every element is round (Iy = Iz) and every disk has ρIy = ρIz, ρIyz = 0."""
-        return all(e.Iy == e.Iz for e in self.elements) and all(d.Iy == d.Iz and d.Iyz == 0 for d in self.disks)
+        return all(e.Iy == e.Iz for x in self.elements for e in (x, *x.layers)) and all(
+            d.Iy == d.Iz and d.Iyz == 0 for d in self.disks
+        )

@@ -8,6 +8,7 @@ of the keys, their units and their limits.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import math
 import sys
@@ -61,6 +62,13 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "eccentricity": ("vec4", "any", (0.0, 0.0, 0.0, 0.0), "m, [Ym(0), Zm(0), Ym(l), Zm(l)] in R"),
         "subdivisions": ("int", ">0", 1, "equal finite elements in this element"),
         "count": ("int", ">0", 1, "repeat this element this many times in a row"),
+        "layers": ("table", None, None, "[[elements.layers]]: round sections in parallel between the same nodes"),
+    },
+    "layer": {
+        "material": ("str", None, _REQ, "name of a [materials.NAME] table"),
+        "radius": ("float", ">0", _REQ, "m, outer radius of the layer"),
+        "inner_radius": ("float", ">=0", 0.0, "m, bore of the layer"),
+        "shear_factor": ("float", ">0", None, "- (default Cowper round 6(1+nu)/(7+6nu))"),
     },
     "disk": {
         "node": ("int", ">0", _REQ, "1-based node"),
@@ -87,6 +95,7 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "czy": ("floats", "any", None, "N s/m"),
         "speeds_rpm": ("floats", ">=0", None, "rpm, speeds of a coefficient table (then lists, one value per speed)"),
         "extrapolation": ("str", ("error", "hold", "linear"), "error", "outside the table: refuse, hold, extend"),
+        "interpolation": ("str", ("linear", "pchip"), "linear", "between the table's speeds: linear or PCHIP"),
     },
     "loads": {
         "gravity": ("vec2", "any", (-9.80665, 0.0), "m/s2, stationary (g_y, g_z); [0, 0] for none"),
@@ -323,6 +332,8 @@ def loads(text: str, file: str = "<scenario>") -> Scenario:
             eccentricity=_check_scaled(rd, f"{key}.eccentricity", tuple(scale * e for e in f["eccentricity"]), scale),
             subdivisions=f["subdivisions"],
         )
+        if f["layers"] is not None:
+            element = dataclasses.replace(element, layers=_layers(rd, key, f["layers"], element.length, materials))
         _check_element(rd, key, element, options)
         elements.extend([element] * f["count"])
         element_keys.extend([key] * f["count"])
@@ -359,7 +370,7 @@ def loads(text: str, file: str = "<scenario>") -> Scenario:
         if iso and full:
             raise rd.error(f"{key}.{full[0]}", "mixes the isotropic form (k, c, k_yz, c_yz) with the general one")
         speeds = f["speeds_rpm"]
-        table = {"extrapolation": f["extrapolation"]}
+        table = {"extrapolation": f["extrapolation"], "interpolation": f["interpolation"]}
         if speeds is not None:
             speeds = speeds if isinstance(speeds, tuple) else (speeds,)
             if any(b <= a for a, b in zip(speeds, speeds[1:])):
@@ -435,6 +446,30 @@ def _check_scaled(rd: _Reader, key: str, ecc: tuple, scale: float) -> tuple:
     if not all(math.isfinite(x) for x in ecc):
         raise rd.error(key, f"times [loads].unbalance_scale = {scale!r} overflows to {ecc} (m)")
     return ecc
+
+
+def _layers(rd: _Reader, key: str, raw, length: float, materials: dict) -> tuple[ShaftElement, ...]:
+    """The [[elements.layers]] of an element: round sections of its length, assembled in parallel."""
+    if not isinstance(raw, list):
+        raise rd.error(f"{key}.layers", "must be an array of [[elements.layers]] tables")
+    out = []
+    for j, table in enumerate(raw, start=1):
+        where = f"{key}.layers[{j}]"
+        f = rd.fields(table, "layer", where)
+        if f["material"] not in materials:
+            raise rd.error(f"{where}.material", f"unknown material {f['material']!r}; defined: {', '.join(materials)}")
+        mat = materials[f["material"]]
+        ro, ri = f["radius"], f["inner_radius"]
+        if ri >= ro:
+            raise rd.error(f"{where}.inner_radius", f"must be smaller than radius {ro} m, got {ri} m")
+        inertia = math.pi * (ro**4 - ri**4) / 4.0
+        out.append(
+            ShaftElement(
+                length=length, area=math.pi * (ro**2 - ri**2), Iy=inertia, Iz=inertia, material=mat,
+                shear_factor=f["shear_factor"] or round_shear_factor(mat.poisson_ratio),
+            )
+        )  # fmt: skip
+    return tuple(out)
 
 
 def _check_element(rd: _Reader, key: str, element: ShaftElement, options: ModelOptions) -> None:
@@ -720,6 +755,7 @@ def schema_markdown() -> str:
         ("model", "[model]"),
         ("material", "[materials.NAME]"),
         ("element", "[[elements]]"),
+        ("layer", "[[elements.layers]]"),
         ("disk", "[[disks]]"),
         ("bearing", "[[bearings]]"),
         ("loads", "[loads]"),

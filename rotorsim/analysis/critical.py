@@ -317,8 +317,9 @@ def damped_crossings(system: System, count: int = 8, max_speed: float | None = N
         w = np.abs(branch(speed).stationary_rad_s)
         return (w[i] if i < len(w) else np.inf) - speed
 
-    # Start where every bearing table is defined (0 for constant bearings).
-    start = max([b.speeds[0] for b in system.bearings if b.is_speed_dependent], default=0.0)
+    # Start where every bearing table is defined (0 for constant bearings, and for tables
+    # extended below their first speed, as ROSS, which starts from 0 whatever its tables).
+    start = max([b.speeds[0] for b in system.bearings if b.is_speed_dependent and b.extrapolation == "error"], default=0.0)
     start_modes = np.abs(branch(start).stationary_rad_s)
     out = []
     for i in range(min(count, len(start_modes))):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import bisect
+from functools import lru_cache
 
 import numpy as np
 
@@ -33,12 +34,42 @@ def _interpolation(bearing: Bearing, speed: float) -> tuple[int, float]:
     return i, (speed - speeds[i]) / (speeds[i + 1] - speeds[i])
 
 
+@lru_cache(maxsize=512)
+def _pchip(speeds: tuple[float, ...], values: tuple[float, ...]):
+    """PCHIP interpolant of one coefficient table and its end slopes (for linear extrapolation)."""
+    from scipy.interpolate import PchipInterpolator
+
+    curve = PchipInterpolator(np.array(speeds), np.array(values), extrapolate=False)
+    slope = curve.derivative()
+    return curve, float(slope(speeds[0])), float(slope(speeds[-1]))
+
+
+def _pchip_at(bearing: Bearing, speed: float) -> dict[str, float]:
+    """The coefficients by PCHIP (Fritsch-Carlson) in the table; outside it as ``extrapolation`` says."""
+    _interpolation(bearing, speed)  # raises outside the table with extrapolation = "error"
+    low, high = bearing.speeds[0], bearing.speeds[-1]
+    inside = min(max(speed, low), high)
+    out = {}
+    for name in BEARING_COEFFICIENTS:
+        values = getattr(bearing, name)
+        curve, slope_low, slope_high = _pchip(bearing.speeds, values)
+        value = values[0] if inside == low else values[-1] if inside == high else float(curve(inside))
+        if bearing.extrapolation == "linear" and speed != inside:
+            # the end tangent, as ROSS extends its PCHIP tables
+            value += (speed - inside) * (slope_low if speed < low else slope_high)
+        out[name] = value
+    return out
+
+
 def coefficients_at(bearing: Bearing, speed: float | None = None) -> dict[str, float]:
-    """The eight coefficients (kyy … czz) at spin speed Ω (rad/s), interpolated linearly in a table."""
+    """The eight coefficients (kyy … czz) at spin speed Ω (rad/s), interpolated in a table
+    (linearly, or by PCHIP with ``interpolation = "pchip"`` and more than two speeds)."""
     if not bearing.is_speed_dependent:
         return {name: float(getattr(bearing, name)) for name in BEARING_COEFFICIENTS}
     if speed is None:
         raise ValueError(f"bearing at node {bearing.node} depends on the spin speed: give the speed to evaluate it at")
+    if bearing.interpolation == "pchip" and len(bearing.speeds) > 2:
+        return _pchip_at(bearing, float(speed))
     i, w = _interpolation(bearing, float(speed))
     out = {}
     for name in BEARING_COEFFICIENTS:
@@ -58,7 +89,7 @@ def stationary_coefficients(bearing: Bearing, speed: float | None = None) -> tup
     """Stationary-frame stiffness K_s (N/m) and damping C_s (N s/m) on (y, z) at spin speed Ω (rad/s).
 
     ``speed`` may be omitted for a bearing with constant coefficients; a tabulated one is
-    interpolated linearly at Ω (outside its table as its ``extrapolation`` says).
+    interpolated at Ω as its ``interpolation`` says (outside its table as its ``extrapolation`` says).
     """
     c = coefficients_at(bearing, speed)
     K = np.array([[c["kyy"], c["kyz"]], [c["kzy"], c["kzz"]]])
