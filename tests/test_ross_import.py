@@ -11,6 +11,10 @@ Tolerance 1e-6 relative, as issue #16 asks: both codes assemble the same Timoshe
 elements and the same bearing coefficients (PCHIP tables interpolated alike), so what is
 left is the eigenvalue round-off (about 1e-12 here) and ROSS's secant tolerance (1e-10).
 Log decrements are compared to 1e-6 absolute (the undamped rotors' are 0 up to round-off).
+One case sits well above round-off, on both sides: Friswell 5.9.4 at 0 rpm, whose mode pairs
+are defective double eigenvalues (bearing K = [[k, kxy], [0, k]] is a Jordan block), moved by
+about sqrt(eps): 4e-8 in the whirl speeds, 2e-7 in the log decrements
+(tests/data/ross/README.md has the figures of every rotor).
 """
 
 from __future__ import annotations
