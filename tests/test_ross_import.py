@@ -102,7 +102,7 @@ def test_compressor_parallel_elements_become_layers():
     """The compressor's mass-only sleeves (E = 1 psi) share their node numbers with the shaft:
     they are layers of the rotorsim element (assembled in parallel), not a longer chain."""
     rotor = loads(scenario_text(DATA / "compressor_example.toml")).rotor
-    assert rotor.n_nodes == 55
+    assert rotor.n_nodes == 56  # 91 ROSS elements, 36 of them sleeves: 55 in the chain
     assert sum(len(e.layers) for e in rotor.elements) == 36
 
 
