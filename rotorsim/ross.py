@@ -1,4 +1,4 @@
-"""Rotors saved by ROSS (``rotor.save("rotor.toml")``) as rotorsim scenarios.
+"""Rotors saved by ROSS (``rotor.save("rotor.toml")``, or ``.json``) as rotorsim scenarios.
 
 ROSS (ross-rotordynamics) saves a rotor as a TOML file with one table per element,
 named ``"<Class>_<tag>"``, holding the element's constructor arguments.  This module reads
@@ -22,6 +22,7 @@ Conventions (benchmarks/ROSS-NOTES.md):
 
 from __future__ import annotations
 
+import json
 import math
 import re
 import tomllib
@@ -118,10 +119,18 @@ def read(path: str | Path) -> dict:
         raw = Path(path).read_bytes()
     except OSError as exc:
         raise RossImportError(f"{file}: cannot read: {exc.strerror or exc}") from None
-    try:
-        data = tomllib.loads(raw.decode("utf-8"))
-    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-        raise RossImportError(f"{file}: not a TOML file ({exc}); expected a rotor saved by ROSS's Rotor.save") from None
+    if Path(path).suffix.lower() == ".json":  # ROSS writes JSON for a .json name, the same tables
+        try:
+            data = json.loads(raw.decode("utf-8"))
+        except (UnicodeDecodeError, ValueError) as exc:
+            raise RossImportError(f"{file}: not a JSON file ({exc}); expected a rotor saved by ROSS's Rotor.save") from None
+        if not isinstance(data, dict):
+            raise RossImportError(f"{file}: not a ROSS rotor file: expected a JSON object of element tables")
+    else:
+        try:
+            data = tomllib.loads(raw.decode("utf-8"))
+        except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+            raise RossImportError(f"{file}: not a TOML file ({exc}); expected a rotor saved by ROSS's Rotor.save") from None
     elements = [k for k, v in data.items() if isinstance(v, dict) and "_" in k and k not in ("parameters",)]
     if "ross_version" not in data or not any(k.startswith("ShaftElement_") for k in elements):
         raise RossImportError(

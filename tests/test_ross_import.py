@@ -106,6 +106,16 @@ def test_compressor_parallel_elements_become_layers():
     assert sum(len(e.layers) for e in rotor.elements) == 36
 
 
+def test_json_save_converts_alike(tmp_path):
+    """ROSS writes the same tables as JSON for a .json name."""
+    import tomllib
+
+    data = tomllib.loads((DATA / "point_mass_table.toml").read_text())
+    path = tmp_path / "point_mass_table.json"
+    path.write_text(json.dumps(data))
+    assert loads(scenario_text(path)).rotor == loads(scenario_text(DATA / "point_mass_table.toml")).rotor
+
+
 # --- bad input -------------------------------------------------------------------------------
 
 
