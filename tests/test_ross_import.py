@@ -68,7 +68,7 @@ def test_whirl_speeds_equal_ross(name, case):
     np.testing.assert_allclose(modes.log_decrements("stationary")[: len(wd)], ref["log_dec"], rtol=RTOL, atol=1e-6)
 
 
-#: The compressor's damped crossings cost about a minute (10 branches of a 220-DOF model, a
+#: The compressor's damped crossings took 13 min on the shared machine (10 branches of a 220-DOF model, a
 #: stationary-frame eigenproblem per secant step): slow.
 CRITICAL_CASES = [pytest.param(n, marks=pytest.mark.slow) if n == "compressor_example" else n for n in REFS]
 
