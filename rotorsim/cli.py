@@ -894,13 +894,14 @@ def _inputs(args) -> list[str]:
     return [p for p in (getattr(args, name, None) for name in names) if isinstance(p, str)]
 
 
-def _interrupted(exc: BaseException) -> str:
-    """One line on what an interrupted command leaves: the outputs it completed, and the notes
-    that the outputs in progress added to the exception (the log closed, an export discarded)."""
+def _interrupted(exc: BaseException, written: list[str] | None = None) -> str:
+    """One line on what an interrupted command leaves: the outputs it completed (``written``,
+    default the current policy's), and the notes that the outputs in progress added to the
+    exception (the log closed, an export discarded)."""
     from .safeio import outcomes
 
     said = []
-    for text in [*outcomes(), *getattr(exc, "__notes__", ())]:
+    for text in [*(outcomes() if written is None else written), *getattr(exc, "__notes__", ())]:
         if text and "\n" not in text and text not in said:
             said.append(text)
     return "rotorsim: interrupted; " + ("; ".join(said) if said else "no output was written")
@@ -922,8 +923,9 @@ def main(argv=None) -> int:
         previous = signal.signal(signal.SIGTERM, _on_sigterm)
     except (AttributeError, ValueError):  # no SIGTERM, or not the main thread
         previous = None
+    written: list[str] = []  # what the command completed, for a report made outside the policy
     try:
-        with output_policy(force=getattr(args, "force", False), inputs=_inputs(args)):
+        with output_policy(force=getattr(args, "force", False), inputs=_inputs(args)) as written:
             try:
                 args.func(args)
             except (KeyboardInterrupt, Terminated) as exc:
@@ -938,8 +940,10 @@ def main(argv=None) -> int:
     except (ScenarioError, ModelError, CliError, ValueError, OSError) as exc:
         print(f"rotorsim: error: {exc}", file=sys.stderr)
         return 2
-    except (KeyboardInterrupt, Terminated):  # a second interrupt while the first was reported
-        print("rotorsim: interrupted", file=sys.stderr)
+    except (KeyboardInterrupt, Terminated) as exc:
+        # Outside the command itself: entering or leaving the output policy, flushing stdout, or a
+        # second interrupt while the first was reported. The same one line, from what was written.
+        print(_interrupted(exc, written), file=sys.stderr)
         return 130
     finally:
         if previous is not None:

@@ -97,8 +97,11 @@ _POLICY: contextvars.ContextVar[_Policy | None] = contextvars.ContextVar("rotors
 
 
 @contextlib.contextmanager
-def output_policy(*, force: bool, inputs: Iterable[str | os.PathLike] = ()) -> Iterator[None]:
+def output_policy(*, force: bool, inputs: Iterable[str | os.PathLike] = ()) -> Iterator[list[str]]:
     """Within the block, outputs refuse existing targets unless ``force``, and never touch ``inputs``.
+
+    Yields the list that :func:`outcomes` reads (what the command has written, in words); it
+    stays readable after the block, for a report made outside it.
 
     Parameters
     ----------
@@ -107,9 +110,10 @@ def output_policy(*, force: bool, inputs: Iterable[str | os.PathLike] = ()) -> I
     inputs : iterable of path
         Files the command reads; an output that is one of them (same device and inode) is refused.
     """
-    token = _POLICY.set(_Policy(bool(force), tuple(os.fspath(p) for p in inputs if p is not None)))
+    policy = _Policy(bool(force), tuple(os.fspath(p) for p in inputs if p is not None))
+    token = _POLICY.set(policy)
     try:
-        yield
+        yield policy.outcomes
     finally:
         _POLICY.reset(token)
 

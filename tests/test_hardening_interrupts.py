@@ -289,7 +289,13 @@ def test_two_writers_of_one_log(bench, long_scenario, tmp_path, force):
     args = ["simulate", long_scenario, "--out", log, "--quiet"] + (["--force"] if force else [])
     first = bench.server.start(args, tmp_path, tmp_path / "o1", tmp_path / "e1")
     wait_for_bytes(log, 1000)  # the first has its lock and is writing
-    status2 = bench.server.wait(bench.server.start(args, tmp_path, tmp_path / "o2", tmp_path / "e2"))
+    # Held still while the second tries: on an idle machine the first could otherwise finish
+    # before the second has started, and the test would race instead of testing the lock.
+    os.kill(first, signal.SIGSTOP)
+    try:
+        status2 = bench.server.wait(bench.server.start(args, tmp_path, tmp_path / "o2", tmp_path / "e2"))
+    finally:
+        os.kill(first, signal.SIGCONT)
     status1 = bench.server.wait(first)
     assert status1 == 0, (tmp_path / "e1").read_text()
     assert status2 == 2

@@ -102,7 +102,8 @@ def test_fresh_venv_without_rotorsim_runs_the_newcomer_fmu(tmp_path):
         "rpm = np.pi / 30\n"
         "ramp = np.array([(0.0, 0.0, 10000 * rpm), (2.0, 20000 * rpm, 10000 * rpm)],\n"
         "                dtype=[('time', float), ('speed', float), ('acceleration', float)])\n"
-        "r = simulate_fmu(sys.argv[1], stop_time=0.35, output_interval=5e-4, input=ramp)\n"
+        "r = simulate_fmu(sys.argv[1], stop_time=0.35, output_interval=5e-4, input=ramp,\n"
+        "                 start_values={'initial': 'sag'})\n"
         "print(json.dumps({n: r[n].tolist() for n in r.dtype.names}))\n"
     )
     clean = {k: v for k, v in os.environ.items() if not k.startswith("PYTHON")}
@@ -112,6 +113,8 @@ def test_fresh_venv_without_rotorsim_runs_the_newcomer_fmu(tmp_path):
     )
     assert run.returncode == 0, run.stderr[-3000:]
     got = json.loads(run.stdout.strip().splitlines()[-1])
+    # The FMU's default experiment starts from the steady state at its start values (rotorsim.fmuspec);
+    # the scenario's run starts from the sag at rest, so the host asks for it (initial = "sag").
     # 0.35 s, not 0.3: a run of simulate() that ends on a basis check (every 0.1 s) records its last
     # sample before the refresh that the step-by-step engines make after the step that reaches it
     ref = reference(RUNUP, duration=0.35, modes=6, solver=SolverSettings(rtol=1e-10))
