@@ -40,6 +40,7 @@ def asymmetric_rotor():
     return Rotor((r, a, a, r), disks, bearings, ModelOptions())
 
 
+@pytest.mark.slow  # ~45 s; H is also exercised in the default run by the run-ups of tests/test_pedestal_frames.py
 def test_jacobi_balance_under_varying_speed_pins_H():
     system = assemble(asymmetric_rotor())
     profile = SpeedTable((0.0, 0.05, 0.1), (100.0, 600.0, 300.0))
@@ -95,12 +96,15 @@ def test_disk_product_of_inertia_is_a_rotation_of_its_principal_axes(alpha):
         0,
         pytest.param(
             8,
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="the reduced model's static correction uses the static stiffness in R, K + ΩD − Ω²N; a "
-                "stationary force is 1× in R, whose truncated-mode response needs the 1× dynamic stiffness: "
-                "0.5 % off here (0.8 % without the correction)",
-            ),
+            marks=[
+                pytest.mark.slow,
+                pytest.mark.xfail(
+                    strict=True,
+                    reason="the reduced model's static correction uses the static stiffness in R, K + ΩD − Ω²N; a "
+                    "stationary force is 1× in R, whose truncated-mode response needs the 1× dynamic stiffness: "
+                    "0.5 % off here (0.8 % without the correction)",
+                ),
+            ],
         ),
     ],
 )

@@ -172,6 +172,7 @@ def test_cli_contract_json():
     assert len(resp["unbalance_amplitude_m"]) == 3 and resp["nodes"] == list(range(1, 9))
 
 
+@pytest.mark.slow  # three CLI plots (~15 s); plot structure is pinned by tests/test_plots.py, paths by test_cli_usability
 def test_cli_plots(tmp_path):
     scen = str(SCENARIOS / "jei_lee_general_rotor.toml")
     for cmd in ("campbell", "stability", "response"):

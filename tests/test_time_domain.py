@@ -38,7 +38,8 @@ def damped_uniform(scenario, c=1e4):
     return assemble(dataclasses.replace(rotor, bearings=tuple(Bearing.isotropic(b.node, b.kyy, c) for b in rotor.bearings)))
 
 
-@pytest.mark.parametrize("method", ["auto", "DOP853"])  # exact transition, and solve_ivp
+# exact transition in the default run; solve_ivp (~30 s) with -m slow
+@pytest.mark.parametrize("method", ["auto", pytest.param("DOP853", marks=pytest.mark.slow)])
 def test_converges_to_harmonic_balance(uniform_scenario, method):
     system = damped_uniform(uniform_scenario)
     speed = 2267.2 / RPM
@@ -92,7 +93,10 @@ def stationary_run(rotor, profile, t_eval, q0, bearings_aniso=False):
     return sol.y[0:h:2].T, sol.y[h : 2 * h : 2].T
 
 
-@pytest.mark.parametrize("anisotropic", [False, pytest.param(True, marks=pytest.mark.slow)])
+# ~50 s each on the full model at rtol 1e-11: -m slow; in the default run the run-up from the sag against
+# the independent stationary-frame model is tests/test_pedestal_frames.py (the same Ω̇ terms, with pedestals)
+@pytest.mark.slow
+@pytest.mark.parametrize("anisotropic", [False, True])
 def test_runup_rotating_equals_stationary(anisotropic):
     rotor = axisymmetric_rotor()
     if anisotropic:
@@ -128,7 +132,7 @@ def test_jacobi_integral_is_conserved(uniform_system):
     assert np.ptp(E) < 1e-7 * E[0]
 
 
-@pytest.mark.parametrize("method", ["auto", "DOP853"])
+@pytest.mark.parametrize("method", ["auto", pytest.param("DOP853", marks=pytest.mark.slow)])  # solve_ivp (~20 s) with -m slow
 def test_growth_inside_instability_band(uniform_system, method):
     speed = 0.5 * (4368.09 + 4723.59) / RPM
     rate = growth_rate(uniform_system, speed)
@@ -185,7 +189,7 @@ def test_speed_table_angle_is_the_integral_of_speed():
     assert math.isclose(prof.state(2.0)[1], -30.0)
 
 
-@pytest.mark.parametrize("modes", [0, 9])
+@pytest.mark.parametrize("modes", [pytest.param(0, marks=pytest.mark.slow), 9])  # the full model (~20 s) with -m slow
 def test_exact_transition_equals_integration(general_scenario, modes):
     """The exact transition of constant-speed stretches (method "auto") against a tight DOP853
     integration of the same run: unbalance, gravity and a stationary force, from rest."""
