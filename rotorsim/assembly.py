@@ -1,7 +1,10 @@
 """DOF map and scatter-add of the component matrices into a System (no physics here).
 
 System DOF order (Sec. 3): q^s = {q_y, q_z}; q_y = (Y_1, Γ_1, Y_2, Γ_2, ...) over the
-finite-element nodes, then q_z = (Z_1, B_1, Z_2, B_2, ...).
+finite-element nodes, then q_z = (Z_1, B_1, Z_2, B_2, ...).  Pedestals (not in the paper)
+append one translation per plane after the shaft's: q_y = (..., Y_n, Γ_n, Y_p1, Y_p2, ...),
+q_z likewise, so that the plane-wise split {q_y, q_z} and the frame rotation of
+:func:`rotorsim.system.to_stationary` hold for every DOF.
 """
 
 from __future__ import annotations
@@ -15,7 +18,7 @@ import scipy.sparse
 from .elements.bearing import bearing_blocks, with_bearings_at  # noqa: F401  (with_bearings_at: re-exported)
 from .elements.disk import disk_mass_load, disk_matrices, disk_unbalance
 from .elements.shaft import deflection, shaft_matrices
-from .model import ModelError, Rotor
+from .model import Bearing, ModelError, Rotor
 from .system import System
 
 #: Limit on the eigenvalue spread of K q = λ M q (see :func:`conditioning`) beyond which
@@ -31,29 +34,56 @@ class IllConditionedWarning(UserWarning):
     """The assembled matrices are so ill-conditioned that round-off may spoil the results."""
 
 
-def node_dofs(fe_node: int, n_fe_nodes: int) -> np.ndarray:
+def node_dofs(fe_node: int, n_fe_nodes: int, n_pedestals: int = 0) -> np.ndarray:
     """System indices of (Y, Γ, Z, B) of 0-based finite-element node ``fe_node``."""
-    half = 2 * n_fe_nodes
+    half = 2 * n_fe_nodes + n_pedestals
     return np.array([2 * fe_node, 2 * fe_node + 1, half + 2 * fe_node, half + 2 * fe_node + 1])
 
 
-def element_dofs(fe_element: int, n_fe_nodes: int) -> np.ndarray:
+def element_dofs(fe_element: int, n_fe_nodes: int, n_pedestals: int = 0) -> np.ndarray:
     """System indices of q^e = (Y1, Γ1, Y2, Γ2, Z1, B1, Z2, B2) of 0-based element ``fe_element``."""
-    a, b = node_dofs(fe_element, n_fe_nodes), node_dofs(fe_element + 1, n_fe_nodes)
+    a, b = node_dofs(fe_element, n_fe_nodes, n_pedestals), node_dofs(fe_element + 1, n_fe_nodes, n_pedestals)
     return np.array([a[0], a[1], b[0], b[1], a[2], a[3], b[2], b[3]])
+
+
+def pedestal_dofs(index: int, n_fe_nodes: int, n_pedestals: int) -> np.ndarray:
+    """System indices of (Y, Z) of the 0-based pedestal ``index``: after the shaft's DOFs in each plane."""
+    half = 2 * n_fe_nodes + n_pedestals
+    return np.array([2 * n_fe_nodes + index, half + 2 * n_fe_nodes + index])
 
 
 def _check(rotor: Rotor) -> None:
     if not rotor.elements:
         raise ModelError("the rotor has no shaft elements; at least one is needed")
-    for kind, items in (("disk", rotor.disks), ("bearing", rotor.bearings)):
+    groups = (("disk", rotor.disks), ("point mass", rotor.point_masses), ("", rotor.bearings), ("pedestal", rotor.pedestals))
+    for kind, items in groups:
         for item in items:
             if not 1 <= item.node <= rotor.n_nodes:
-                raise ModelError(f"{kind} at node {item.node}: nodes are 1 .. {rotor.n_nodes} for this shaft")
+                what = item.label if isinstance(item, Bearing) else f"{kind} at node {item.node}"
+                raise ModelError(f"{what}: nodes are 1 .. {rotor.n_nodes} for this shaft")
+    nodes = [p.node for p in rotor.pedestals]
+    for p in rotor.pedestals:
+        if nodes.count(p.node) > 1:
+            raise ModelError(f"two pedestals at node {p.node}; at most one per node")
+        on = [b for b in rotor.bearings if b.node == p.node]
+        if not on:
+            raise ModelError(f"pedestal at node {p.node}: no bearing (or other support) at that node to sit on it")
+        for b in on:
+            if not b.is_isotropic:
+                raise ModelError(
+                    f"{b.label} sits on a pedestal and is anisotropic: a support on a pedestal must be isotropic "
+                    "(kyy = kzz, kzy = -kyz, the same for c); give the anisotropy to the pedestal's own support"
+                )
     # A Rotor built in code skips the scenario loader's checks: nan or inf would spread silently.
-    parts = [(f"shaft element {i}", e) for i, e in enumerate(rotor.elements, start=1)]
-    parts += [(f"material {e.material.name!r} of shaft element {i}", e.material) for i, e in enumerate(rotor.elements, start=1)]
-    parts += [(f"disk at node {d.node}", d) for d in rotor.disks] + [(f"bearing at node {b.node}", b) for b in rotor.bearings]
+    parts = [(f"shaft element {i}", e) for i, x in enumerate(rotor.elements, start=1) for e in (x, *x.layers)]
+    parts += [
+        (f"material {e.material.name!r} of shaft element {i}", e.material)
+        for i, x in enumerate(rotor.elements, start=1)
+        for e in (x, *x.layers)
+    ]
+    parts += [(f"disk at node {d.node}", d) for d in rotor.disks] + [(b.label, b) for b in rotor.bearings]
+    parts += [(f"point mass at node {p.node}", p) for p in rotor.point_masses]
+    parts += [(f"pedestal at node {p.node}", p) for p in rotor.pedestals]
     for what, part in parts:
         for name, value in vars(part).items():
             numbers = value if isinstance(value, tuple) else (value,)
@@ -93,6 +123,15 @@ def assemble(rotor: Rotor, bearing_speed: float | None = None) -> System:
     (rad/s; default the start of the latest-starting table), each clipped to its table:
     analyses at a speed Ω take :meth:`System.at_speed`, the time domain the bearings at the
     current speed (``System.bearing_blocks`` records what was added).
+
+    Notes
+    -----
+    Point masses enter as symmetric disks (App. A).  A pedestal (not in the paper) adds the
+    DOFs (Y_p, Z_p) of a mass that does not spin, resolved in R like the shaft's: its
+    kinetic energy ½ m_p |q̇_p + Ω J q_p|² is that of a point mass seen from R, so it takes
+    the point mass's M, G, N (and H) of Eq. (2); its support to ground is a bearing at
+    (Y_p, Z_p) (Eq. 24, deviatoric rest apart); the supports of its node act on the relative
+    motion q_shaft − q_p, so their Eq. (24) blocks X enter as [[X, −X], [−X, X]].
     """
     _check(rotor)
     options = rotor.options
@@ -101,7 +140,8 @@ def assemble(rotor: Rotor, bearing_speed: float | None = None) -> System:
         fe_elements.extend(element.split())
         station_fe_node.append(len(fe_elements))
     n_fe = len(fe_elements) + 1
-    ndof = 4 * n_fe
+    n_ped = len(rotor.pedestals)
+    ndof = 4 * n_fe + 2 * n_ped
     names = ("M", "W", "N", "K", "C", "D", "K_hyst", "K_loss")
     T = {name: _Triplets() for name in names}
     U, V, L_Y, L_Z = (np.zeros(ndof) for _ in range(4))
@@ -109,42 +149,62 @@ def assemble(rotor: Rotor, bearing_speed: float | None = None) -> System:
 
     cache: dict = {}
     for e, element in enumerate(fe_elements):
-        idx = element_dofs(e, n_fe)
-        m = cache.get(element)
-        if m is None:
-            m = cache[element] = shaft_matrices(element, options)
-        for name in ("M", "W", "N", "K", "C", "K_hyst", "K_loss"):
-            block = getattr(m, name)
-            if np.any(block):
-                T[name].add(idx, block)
-        U[idx] += m.U
-        V[idx] += m.V
-        L_Y[idx] += m.L_Y
-        L_Z[idx] += m.L_Z
+        idx = element_dofs(e, n_fe, n_ped)
+        for part in (element, *element.layers):  # layers in parallel: same DOFs
+            m = cache.get(part)
+            if m is None:
+                m = cache[part] = shaft_matrices(part, options)
+            for name in ("M", "W", "N", "K", "C", "K_hyst", "K_loss"):
+                block = getattr(m, name)
+                if np.any(block):
+                    T[name].add(idx, block)
+            U[idx] += m.U
+            V[idx] += m.V
+            L_Y[idx] += m.L_Y
+            L_Z[idx] += m.L_Z
         node_x[e + 1] = node_x[e] + element.length
 
-    for disk in rotor.disks:
-        idx = node_dofs(station_fe_node[disk.node - 1], n_fe)
+    # Rigid bodies on the shaft (disks, point masses) on (Y, Γ, Z, B) of their node; pedestals'
+    # masses, point masses without rotation, on their own (Y_p, Z_p): rows 0 and 2 of the same matrices.
+    bodies = [(d, node_dofs(station_fe_node[d.node - 1], n_fe, n_ped), slice(None)) for d in rotor.inertias]
+    bodies += [(p.inertia, pedestal_dofs(i, n_fe, n_ped), [0, 2]) for i, p in enumerate(rotor.pedestals)]
+    for disk, idx, part in bodies:
         d = disk_matrices(disk)
-        T["M"].add(idx, d.M)
-        T["W"].add(idx, d.W)
-        T["N"].add(idx, d.N)
+        T["M"].add(idx, d.M[part][:, part])
+        T["W"].add(idx, d.W[part][:, part])
+        T["N"].add(idx, d.N[part][:, part])
         u, v = disk_unbalance(disk)
-        U[idx] += u
-        V[idx] += v
+        U[idx] += u[part]
+        V[idx] += v[part]
         ly, lz = disk_mass_load(disk)
-        L_Y[idx] += ly
-        L_Z[idx] += lz
+        L_Y[idx] += ly[part]
+        L_Z[idx] += lz[part]
 
     tables = [b for b in rotor.bearings if b.is_speed_dependent]
     if tables and bearing_speed is None:
         bearing_speed = max(b.speeds[0] for b in tables)
     elif not tables:
         bearing_speed = None
-    bearing_dofs, bearing_dev, blocks = [], [], []
+    bearing_dofs, bearing_dev, bearing_pedestal, blocks = [], [], [], []
+    on_pedestal = {p.node: pedestal_dofs(i, n_fe, n_ped) for i, p in enumerate(rotor.pedestals)}
     for bearing in rotor.bearings:
-        idx = node_dofs(station_fe_node[bearing.node - 1], n_fe)[[0, 2]]
+        idx = node_dofs(station_fe_node[bearing.node - 1], n_fe, n_ped)[[0, 2]]
+        ped = on_pedestal.get(bearing.node)
         Cb, Kb, Db, K_dev, C_dev = bearing_blocks(bearing, bearing_speed)
+        for name, X in (("C", Cb), ("K", Kb), ("D", Db)):
+            if ped is None:
+                T[name].add(idx, X)
+            else:  # on the relative motion q_shaft − q_p (isotropic only, _check)
+                T[name].add(np.concatenate([idx, ped]), np.block([[X, -X], [-X, X]]))
+        bearing_dofs.append(idx)
+        bearing_dev.append((K_dev, C_dev))
+        bearing_pedestal.append(ped)
+        blocks.append((Cb, Kb, Db))
+    # The pedestals' supports to ground follow the bearings in bearing_dofs / bearing_deviatoric,
+    # so that every analysis (and the time domain) that adds the deviatoric parts sees them.
+    for p in rotor.pedestals:
+        idx = on_pedestal[p.node]
+        Cb, Kb, Db, K_dev, C_dev = bearing_blocks(p.support, None)
         T["C"].add(idx, Cb)
         T["K"].add(idx, Kb)
         T["D"].add(idx, Db)
@@ -176,6 +236,8 @@ def assemble(rotor: Rotor, bearing_speed: float | None = None) -> System:
         bearing_dofs=tuple(bearing_dofs),
         bearing_deviatoric=tuple(bearing_dev),
         polar_inertia=float(np.sum(_polar(rotor))),
+        bearing_pedestal_dofs=tuple(bearing_pedestal),
+        pedestals=tuple(rotor.pedestals),
         rotor=rotor,
         bearing_blocks=tuple(blocks),
         bearing_speed=None if bearing_speed is None else float(bearing_speed),
@@ -190,13 +252,13 @@ def rigid_body_modes(system: System) -> np.ndarray:
     Tilt is about the mean node position, Y = x - x_mean with Γ = ∂Y/∂X = 1 (Z, B alike);
     the shaft elements store no strain energy in them, so K_shaft times these is zero.
     """
-    h = system.half
+    h, shaft = system.half, 2 * system.n_fe_nodes  # pedestals (after the shaft) stay at rest
     x = system.node_x - system.node_x.mean()
     R = np.zeros((system.ndof, 4))
     for plane in (0, 1):
-        R[plane * h : (plane + 1) * h : 2, 2 * plane] = 1.0
-        R[plane * h : (plane + 1) * h : 2, 2 * plane + 1] = x
-        R[plane * h + 1 : (plane + 1) * h : 2, 2 * plane + 1] = 1.0
+        R[plane * h : plane * h + shaft : 2, 2 * plane] = 1.0
+        R[plane * h : plane * h + shaft : 2, 2 * plane + 1] = x
+        R[plane * h + 1 : plane * h + shaft : 2, 2 * plane + 1] = 1.0
     return R
 
 
@@ -218,25 +280,29 @@ def free_rigid_body_modes(system: System) -> np.ndarray:
 
 #: Half-bandwidth of M and K with the DOFs in node order (Y, Γ, Z, B of node 1, then node 2, ...):
 #: an element couples the eight DOFs of its two nodes, disks and bearings those of one node.
+#: A pedestal's (Y_p, Z_p) follow its node's four, which widens the band by two.
 _BAND = 7
 
 
 def _node_order(system: System) -> np.ndarray:
-    """The permutation from the plane-wise system order to node order."""
-    k = np.arange(system.n_fe_nodes)
-    h = system.half
-    return np.column_stack([2 * k, 2 * k + 1, h + 2 * k, h + 2 * k + 1]).ravel()
+    """The permutation from the plane-wise system order to node order (each pedestal after its node)."""
+    h, n_fe = system.half, system.n_fe_nodes
+    blocks = [[2 * k, 2 * k + 1, h + 2 * k, h + 2 * k + 1] for k in range(n_fe)]
+    fe_of = {node: system.station_fe_node[node - 1] for node in system.user_nodes}
+    for i, p in enumerate(system.pedestals):
+        blocks[fe_of[p.node]] += [2 * n_fe + i, h + 2 * n_fe + i]
+    return np.array([i for b in blocks for i in b])
 
 
-def _lower_band(A) -> np.ndarray | None:
+def _lower_band(A, band: int = _BAND) -> np.ndarray | None:
     """LAPACK lower band storage of a symmetric sparse matrix, or None if it is not banded."""
     A = scipy.sparse.coo_matrix(A)
-    if A.nnz and np.any((A.row - A.col)[A.data != 0] > _BAND):
+    if A.nnz and np.any((A.row - A.col)[A.data != 0] > band):
         return None
     A = A.tocsr()
     n = A.shape[0]
-    ab = np.zeros((_BAND + 1, n))
-    for i in range(min(_BAND + 1, n)):
+    ab = np.zeros((band + 1, n))
+    for i in range(min(band + 1, n)):
         ab[i, : n - i] = A.diagonal(-i)
     return ab
 
@@ -294,7 +360,8 @@ def conditioning(system: System) -> tuple[float, float]:
     S = system.sparse
     M = S.M[perm][:, perm]
     K = (0.5 * (S.K + S.K.T)).tocsr()[perm][:, perm]
-    ab_M, ab_K = _lower_band(M), _lower_band(K)
+    band = _BAND + 2 if system.pedestals else _BAND
+    ab_M, ab_K = _lower_band(M, band), _lower_band(K, band)
     if ab_M is None or ab_K is None:  # not an assembled FE model (a reduced one, say)
         return np.inf, np.inf
     eye = np.zeros_like(ab_M)
@@ -363,8 +430,8 @@ def _indefinite(system: System) -> bool:
 
 def _polar(rotor: Rotor) -> list[float]:
     """Polar mass moments: the disks' ρIx and each element's ρ(Iy + Iz) ℓ (kg m²)."""
-    out = [d.Ix for d in rotor.disks]
-    out += [e.material.density * (e.Iy + e.Iz) * e.length for e in rotor.elements]
+    out = [d.Ix for d in rotor.inertias]
+    out += [e.material.density * (e.Iy + e.Iz) * e.length for x in rotor.elements for e in (x, *x.layers)]
     return out
 
 
@@ -381,7 +448,7 @@ def deflected_shape(system: System, q: np.ndarray, points_per_element: int = 8) 
     xi = np.linspace(0.0, 1.0, points_per_element + 1)
     xs, ys, zs = [system.node_x[:1]], [], []
     for e, element in enumerate(fe_elements):
-        y, z = deflection(element, system.rotor.options, q[element_dofs(e, n_fe)], xi)
+        y, z = deflection(element, system.rotor.options, q[element_dofs(e, n_fe, len(system.pedestals))], xi)
         first = 0 if e == 0 else 1
         xs.append(system.node_x[e] + xi[1:] * element.length)
         ys.append(y[first:])

@@ -704,6 +704,23 @@ def cmd_demo(args) -> None:
     _emit(args, summary, "\n".join(rows))
 
 
+def cmd_import_ross(args) -> None:
+    """A rotor saved by ROSS (``Rotor.save``) as a rotorsim scenario (:func:`rotorsim.ross.scenario_text`)."""
+    from pathlib import Path
+
+    from .ross import scenario_text
+    from .safeio import atomic_output, check_output
+
+    check_output(args.out)  # before the work: an existing file without --force is refused
+    text = scenario_text(args.rotor)
+    with atomic_output(args.out) as written:
+        Path(written.temporary).write_text(text, encoding="utf-8")
+    if args.json:
+        print(json.dumps({"rotor": args.rotor, "scenario": args.out}))
+    else:
+        print(f"wrote {args.out} (from the ROSS rotor {args.rotor})")
+
+
 def _common(s, csv=False) -> None:
     """Options every command shares: the unit, --json, and (analyses) --csv."""
     s.add_argument(
@@ -861,6 +878,19 @@ def build_parser() -> argparse.ArgumentParser:
     _force(s)
     _window(s)
     s.set_defaults(func=cmd_replay)
+    s = sub.add_parser(
+        "import-ross",
+        help="convert a rotor saved by ROSS (rotor.save('rotor.toml')) into a scenario",
+        description="Convert a rotor saved by ROSS (ross-rotordynamics, rotor.save('rotor.toml')) into a rotorsim "
+        "scenario: shaft elements, disks, point masses, bearings and seals (constant or tabulated against speed). "
+        "Elements rotorsim does not model are refused by name. See docs/ross-import.md.",
+        epilog=EPILOG,
+    )
+    s.add_argument("rotor", metavar="ROTOR.toml", help="a rotor file written by ROSS's Rotor.save")
+    s.add_argument("-o", "--out", required=True, metavar="SCENARIO.toml", help="the scenario to write")
+    s.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    _force(s)
+    s.set_defaults(func=cmd_import_ross)
     from .standalone.cli import add_standalone_options
 
     s = add_fmu_command(sub)
@@ -876,16 +906,18 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _inputs(args) -> list[str]:
     """The files a command reads: no output may be one of them (compared by inode)."""
-    return [p for p in (getattr(args, "scenario", None), getattr(args, "log", None)) if isinstance(p, str)]
+    names = ("scenario", "log", "rotor")
+    return [p for p in (getattr(args, name, None) for name in names) if isinstance(p, str)]
 
 
-def _interrupted(exc: BaseException) -> str:
-    """One line on what an interrupted command leaves: the outputs it completed, and the notes
-    that the outputs in progress added to the exception (the log closed, an export discarded)."""
+def _interrupted(exc: BaseException, written: list[str] | None = None) -> str:
+    """One line on what an interrupted command leaves: the outputs it completed (``written``,
+    default the current policy's), and the notes that the outputs in progress added to the
+    exception (the log closed, an export discarded)."""
     from .safeio import outcomes
 
     said = []
-    for text in [*outcomes(), *getattr(exc, "__notes__", ())]:
+    for text in [*(outcomes() if written is None else written), *getattr(exc, "__notes__", ())]:
         if text and "\n" not in text and text not in said:
             said.append(text)
     return "rotorsim: interrupted; " + ("; ".join(said) if said else "no output was written")
@@ -907,8 +939,9 @@ def main(argv=None) -> int:
         previous = signal.signal(signal.SIGTERM, _on_sigterm)
     except (AttributeError, ValueError):  # no SIGTERM, or not the main thread
         previous = None
+    written: list[str] = []  # what the command completed, for a report made outside the policy
     try:
-        with output_policy(force=getattr(args, "force", False), inputs=_inputs(args)):
+        with output_policy(force=getattr(args, "force", False), inputs=_inputs(args)) as written:
             try:
                 args.func(args)
             except (KeyboardInterrupt, Terminated) as exc:
@@ -923,8 +956,10 @@ def main(argv=None) -> int:
     except (ScenarioError, ModelError, CliError, ValueError, OSError) as exc:
         print(f"rotorsim: error: {exc}", file=sys.stderr)
         return 2
-    except (KeyboardInterrupt, Terminated):  # a second interrupt while the first was reported
-        print("rotorsim: interrupted", file=sys.stderr)
+    except (KeyboardInterrupt, Terminated) as exc:
+        # Outside the command itself: entering or leaving the output policy, flushing stdout, or a
+        # second interrupt while the first was reported. The same one line, from what was written.
+        print(_interrupted(exc, written), file=sys.stderr)
         return 130
     finally:
         if previous is not None:

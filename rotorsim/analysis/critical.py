@@ -156,9 +156,9 @@ def _group(values: np.ndarray, shapes_info: list) -> list[CriticalSpeed]:
     return out
 
 
-def _plane(q: np.ndarray, half: int) -> str:
-    y = np.sum(np.abs(q[0:half:2]) ** 2)
-    z = np.sum(np.abs(q[half::2]) ** 2)
+def _plane(q: np.ndarray, half: int, translations: np.ndarray) -> str:
+    y = np.sum(np.abs(q[translations]) ** 2)
+    z = np.sum(np.abs(q[half + translations]) ** 2)
     share = y / (y + z) if y + z > 0 else 0.5
     if share >= 0.99:
         return "Y"
@@ -180,7 +180,7 @@ def _eq41(system: System):
     from .modal import undamped_whirl_modes
 
     speeds, vec, cplx = undamped_whirl_modes(system, 0.0)  # the one solver of Eq. (30), σ = 0
-    info = [{"whirl": "forward", "plane": _plane(vec[:, i], system.half)} for i in range(len(speeds))]
+    info = [{"whirl": "forward", "plane": _plane(vec[:, i], system.half, system.translations)} for i in range(len(speeds))]
     return speeds, info, cplx
 
 
@@ -189,7 +189,7 @@ def _eq41_stationary(system: System):
 
     mu, vec = undamped_synchronous(system)
     real, cplx = _real_roots(mu)
-    f = forward_share(vec[:, real], system.half)
+    f = forward_share(vec[:, real], system.half, system.translations)
     info = [{"whirl": _whirl_label(x)} for x in f]
     return np.sqrt(mu[real].real), info, list(np.sqrt(mu[cplx]))
 
@@ -247,7 +247,7 @@ def _eq41_harmonic(system: System, harmonics: int, near: float | None = None):
         # order h + 1 (Q_Y + jQ_Z) and 1 − h (Q_Y − jQ_Z): weigh each order by its translations.
         weight: dict[int, float] = {}
         for hh, Qh in zip(family, Q):
-            y, z = Qh[0:h:2], Qh[h::2]
+            y, z = Qh[system.translations], Qh[h + system.translations]
             weight[hh + 1] = weight.get(hh + 1, 0.0) + float(np.sum(np.abs(y + 1j * z) ** 2))
             weight[1 - hh] = weight.get(1 - hh, 0.0) + float(np.sum(np.abs(y - 1j * z) ** 2))
         order = max(weight, key=weight.get)
@@ -316,8 +316,9 @@ def damped_crossings(system: System, count: int = 8, max_speed: float | None = N
         w = np.abs(branch(speed).stationary_rad_s)
         return (w[i] if i < len(w) else np.inf) - speed
 
-    # Start where every bearing table is defined (0 for constant bearings).
-    start = max([b.speeds[0] for b in system.bearings if b.is_speed_dependent], default=0.0)
+    # Start where every bearing table is defined (0 for constant bearings, and for tables
+    # extended below their first speed, as ROSS, which starts from 0 whatever its tables).
+    start = max([b.speeds[0] for b in system.bearings if b.is_speed_dependent and b.extrapolation == "error"], default=0.0)
     start_modes = np.abs(branch(start).stationary_rad_s)
     out = []
     for i in range(min(count, len(start_modes))):

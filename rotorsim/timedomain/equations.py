@@ -28,7 +28,8 @@ from ..system import System
 class BearingTerm:
     """One bearing as the time domain sees it, in the coordinates of a :class:`Coordinates`.
 
-    ``P`` (2 × n) maps the coordinates to the bearing's (Y, Z); ``MiP`` = M⁻¹ Pᵀ;
+    ``P`` (2 × n) maps the coordinates to the (Y, Z) the bearing acts on (relative to its
+    pedestal for a bearing on one; a pedestal's support is a term too); ``MiP`` = M⁻¹ Pᵀ;
     ``assembled`` = the (C_b, K_b, D_b) blocks already in the system matrices;
     ``deviatoric`` = the nominal (K_dev, C_dev), applied in S by the general integrator.
     """
@@ -59,17 +60,38 @@ def bearing_change(term: BearingTerm, speed: float) -> tuple[np.ndarray, np.ndar
 def _assembled_blocks(system: System):
     if system.bearing_blocks is not None:
         return system.bearing_blocks
-    return tuple(bearing_blocks(b, system.bearing_speed)[:3] for b in system.bearings)
+    supports = list(system.bearings) + [p.support for p in system.pedestals]
+    return tuple(
+        bearing_blocks(b, system.bearing_speed if i < len(system.bearings) else None)[:3] for i, b in enumerate(supports)
+    )
+
+
+def supports(system: System):
+    """Every support element with the motion it acts on: (bearing, dofs, pedestal dofs or None, blocks, deviatoric).
+
+    The bearings first (a bearing on a pedestal acts on the relative motion q_shaft − q_p),
+    then each pedestal's support to ground at the pedestal's own (Y_p, Z_p).
+    """
+    nb = len(system.bearings)
+    peds = system.bearing_pedestal_dofs or (None,) * nb
+    elements = list(system.bearings) + [p.support for p in system.pedestals]
+    blocks = _assembled_blocks(system)
+    return [
+        (b, system.bearing_dofs[j], peds[j] if j < nb else None, blocks[j], system.bearing_deviatoric[j])
+        for j, b in enumerate(elements)
+    ]
 
 
 def full_stiffness(system: System, speed: float):
     """Sparse K(Ω, 0) of the full system, speed-dependent bearings at Ω included."""
     S = system.sparse
     K = (S.K + speed * S.D - speed**2 * S.N).tocsc()
-    for bearing, dofs, blocks in zip(system.bearings, system.bearing_dofs, _assembled_blocks(system)):
+    for bearing, dofs, ped, blocks, _ in supports(system):
         if is_speed_dependent(bearing):
             Cb, Kb, Db, _, _ = rotating_blocks(bearing, speed)
             dK = (Kb - blocks[1]) + speed * (Db - blocks[2])
+            if ped is not None:  # on the relative motion
+                dofs, dK = np.concatenate([dofs, ped]), np.block([[dK, -dK], [-dK, dK]])
             r, c = np.meshgrid(dofs, dofs, indexing="ij")
             K = K + scipy.sparse.csc_matrix((dK.ravel(), (r.ravel(), c.ravel())), shape=K.shape)
     return K.tocsc()
@@ -117,8 +139,8 @@ class Coordinates:
         rows = (lambda d: np.eye(n)[list(d)]) if P is None else (lambda d: P[list(d)])
         self.force_P = rows(force_dofs)  # (2 f, n): coordinates -> forces' (Y, Z) DOFs
         terms = []
-        for bearing, dofs, blocks, dev in zip(s.bearings, s.bearing_dofs, _assembled_blocks(s), s.bearing_deviatoric):
-            Pb = rows(dofs)
+        for bearing, dofs, ped, blocks, dev in supports(s):
+            Pb = rows(dofs) if ped is None else rows(dofs) - rows(ped)  # the motion the support sees
             terms.append(
                 BearingTerm(
                     bearing,

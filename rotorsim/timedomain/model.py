@@ -19,7 +19,7 @@ from ..elements.bearing import J2, split_isotropic
 from ..profiles import SpeedTable, TorqueDrive
 from ..system import System
 from . import choice
-from .equations import Coordinates, full_stiffness, rotating_blocks, rotating_loads, stationary_loads
+from .equations import Coordinates, full_stiffness, rotating_blocks, rotating_loads, stationary_loads, supports
 from .settings import IVP_METHODS, Loads, SolverSettings
 
 #: The reduced model's basis is rebuilt when |Ω − Ω_basis| > REFRESH × max(|Ω_basis|, REFRESH_FLOOR)
@@ -69,7 +69,7 @@ class TimeDomainModel:
         self.polar_inertia = polar_inertia if polar_inertia is not None else system.polar_inertia
         self.unbalance = (1.0 if loads.unbalance else 0.0) * float(unbalance_scale)
         self.force_dofs = tuple(int(d) for f in loads.forces for d in system.user_node_dofs(f.node)[[0, 2]])
-        self.anisotropic = any(not b.is_isotropic for b in system.bearings)
+        self.anisotropic = any(not b.is_isotropic for b, *_ in supports(system))
         self.callable_forces = any(f.function is not None for f in loads.forces)
         self.coords: Coordinates | None = None
         self.rhs_calls = 0
@@ -246,8 +246,8 @@ class TimeDomainModel:
         K = full_stiffness(s, 0.0).tolil()
         c, sn = math.cos(angle), math.sin(angle)
         R = np.array([[c, -sn], [sn, c]])
-        for bearing, dofs in zip(s.bearings, s.bearing_dofs):
-            if not bearing.is_isotropic:
+        for bearing, dofs, _, _, _ in supports(s):
+            if not bearing.is_isotropic:  # never on a pedestal (assembly._check)
                 Kd = split_isotropic(bearing, 0.0)[2]
                 K[np.ix_(dofs, dofs)] = K[np.ix_(dofs, dofs)].toarray() + R.T @ Kd @ R
         return scipy.sparse.linalg.spsolve(K.tocsc(), s.gravity_load(angle, self.loads.gravity))

@@ -72,18 +72,28 @@ class OutputMap:
         idx = np.array([s.station_fe_node[k - 1] for k in self.nodes], dtype=int)
         h = s.half
         iy, ig, iz, ib = 2 * idx, 2 * idx + 1, h + 2 * idx, h + 2 * idx + 1
-        by = np.array([d[0] for d in s.bearing_dofs], dtype=int)
-        bz = np.array([d[1] for d in s.bearing_dofs], dtype=int)
-        re = np.concatenate([iy, ig, by]) if slopes else np.concatenate([iy, by])
-        im = np.concatenate([iz, ib, bz]) if slopes else np.concatenate([iz, bz])
-        self.ns, self.nb = len(idx), len(by)
+        nb = len(s.bearings)  # the pedestals' supports follow the bearings in bearing_dofs
+        by = np.array([d[0] for d in s.bearing_dofs[:nb]], dtype=int)
+        bz = np.array([d[1] for d in s.bearing_dofs[:nb]], dtype=int)
+        # A bearing on a pedestal acts on the relative motion q_shaft − q_p: subtract the pedestal's row.
+        peds = s.bearing_pedestal_dofs or (None,) * nb
+        on = np.array([p is not None for p in peds], dtype=float)[:, None]
+        py = np.array([p[0] if p is not None else 0 for p in peds], dtype=int)
+        pz = np.array([p[1] if p is not None else 0 for p in peds], dtype=int)
+        self.ns, self.nb = len(idx), nb
         P = coords.basis
-        rows = (lambda r: np.eye(coords.n)[r]) if P is None else (lambda r: P[r])
+
+        def rows(A, nodes, b, p):  # node rows, then the bearings' (relative) rows, of A (n_full, ...)
+            return np.concatenate([A[nodes], A[b] - on * A[p]]) if nb else A[nodes]
+
+        nodes_re = np.concatenate([iy, ig]) if slopes else iy
+        nodes_im = np.concatenate([iz, ib]) if slopes else iz
+        A = np.eye(coords.n) if P is None else P
         # Complex rows: (Y + jZ) of the nodes, (Γ + jB) of the nodes, (Y + jZ) of the bearings.
-        self.Aq = (rows(re) + 1j * rows(im)).T.copy()  # (n, r): states @ Aq
-        self.Av = (rows(by) + 1j * rows(bz)).T.copy()
+        self.Aq = (rows(A, nodes_re, by, py) + 1j * rows(A, nodes_im, bz, pz)).T.copy()  # (n, r): states @ Aq
+        self.Av = ((A[by] - on * A[py]) + 1j * (A[bz] - on * A[pz])).T.copy()
         R = coords.residual
-        self.Ar = None if R is None else (R[re] + 1j * R[im]).T.copy()  # (n_coef, r)
+        self.Ar = None if R is None else (rows(R, nodes_re, by, py) + 1j * rows(R, nodes_im, bz, pz)).T.copy()  # (n_coef, r)
         self.bearings = s.bearings
         self.varying = any(is_speed_dependent(b) for b in s.bearings)
         # At the assembly's bearing speed (only constant bearings use these; tabulated ones are taken at Ω).
