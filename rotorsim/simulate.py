@@ -23,7 +23,7 @@ from .timedomain import choice
 from .timedomain.equations import Coordinates, rotating_loads, stationary_loads
 from .timedomain.model import REFRESH, TimeDomainModel, spin_velocity
 from .timedomain.output import OutputMap, load_coefficients
-from .timedomain.propagators import MAX_SUBSTEPS, Augmented, Ramp, SpeedInterpolated, TooStiff, Torque, weighted_max
+from .timedomain.propagators import Augmented, Ramp, SpeedInterpolated, TooStiff, Torque, crossing_map, kink_speeds
 from .timedomain.settings import METHODS, STANDARD_GRAVITY, Force, Loads, SimulationError, SolverSettings
 
 __all__ = [
@@ -286,6 +286,12 @@ class _Runner:
             self._interp = {}
         return self._aug
 
+    def _kinks(self, aug: Augmented) -> np.ndarray:
+        hit = self._interp.get("kinks")
+        if hit is None:
+            hit = self._interp["kinks"] = kink_speeds(aug.c)
+        return hit
+
     def _loads(self, theta: np.ndarray) -> np.ndarray:
         """(1, p, r) of the load states at each angle: (k, 1 + 2 mr)."""
         ct, st = np.cos(theta)[:, None], np.sin(theta)[:, None]
@@ -388,6 +394,12 @@ class _Runner:
                     interp = self._interp[key] = SpeedInterpolated(aug, Ramp(a0), h, rtol)
                 i = k
                 while i < j:
+                    if interp.crosses(speed[i]):  # the step passes a kink of a bearing table: split there
+                        T = crossing_map(aug, Ramp(a0), float(speed[i]), h, rtol, interp.kinks)
+                        out[i + 1] = aug.physical(T) @ np.concatenate([out[i], L[i]])
+                        self.exponentials += 1
+                        i += 1
+                        continue
                     if not interp.contains(speed[i]):
                         # Fit over the rest of this piece of the table: the speeds of the steps to come.
                         piece_end = _piece_end_speed(kin, float(times[i]), h)
@@ -395,7 +407,7 @@ class _Runner:
                         interp.fit(float(speed[i]), piece_end, at=float(speed[i]))
                         self.exponentials += interp.exponentials - before
                     e = i
-                    while e < j and interp.contains(speed[e]):
+                    while e < j and interp.contains(speed[e]) and not interp.crosses(speed[e]):
                         e += 1
                     out[i + 1 : e + 1] = interp.run(out[i], speed[i:e], L[i:e])
                     i = e
@@ -413,7 +425,7 @@ class _Runner:
         for a_, b_ in zip(cuts[:-1], cuts[1:]):
             om, acc, _ = kin.state(0.5 * (a_ + b_))
             start = kin.state(a_)[0] if acc == 0.0 else om - acc * 0.5 * (b_ - a_)
-            T = _piece_map(aug, Ramp(acc), start, b_ - a_, rtol) @ T
+            T = crossing_map(aug, Ramp(acc), start, b_ - a_, rtol, self._kinks(aug)) @ T
             self.exponentials += 1
         return aug.physical(T) @ np.concatenate([x, l])
 
@@ -440,6 +452,14 @@ class _Runner:
         out[0] = x
         k = 0
         while k < count - 1:
+            if interp.crosses(speed[k]):  # the step passes a kink of a bearing table: split there
+                T = crossing_map(aug, drive, float(speed[k]), h, model.solver.rtol, interp.kinks)
+                speed[k + 1], dth = drive.advance(float(speed[k]), h, 1)
+                angle[k + 1] = angle[k] + dth
+                out[k + 1] = aug.physical(T) @ np.concatenate([out[k], self._loads(angle[k : k + 1])[0]])
+                self.exponentials += 1
+                k += 1
+                continue
             if not interp.contains(speed[k]):
                 # The speeds ahead, from a coarse spin run over the rest of the segment (padded).
                 ahead = [speed[k]]
@@ -457,7 +477,7 @@ class _Runner:
                 self.exponentials += interp.exponentials - before
             # The spin of the steps the fit covers: one RK4 step through the Gauss points, as the stepper.
             e = k
-            while e < count - 1 and interp.contains(speed[e]):
+            while e < count - 1 and interp.contains(speed[e]) and not interp.crosses(speed[e]):
                 speed[e + 1], dth = drive.advance(float(speed[e]), h, 1)
                 angle[e + 1] = angle[e] + dth
                 e += 1
@@ -503,32 +523,6 @@ class _Runner:
             nodes=self.nodes,
             bearing_nodes=tuple(b.node for b in self.model.system.bearings),
         )
-
-
-def _piece_map(aug: Augmented, drive: Ramp, speed: float, h: float, rtol: float) -> np.ndarray:
-    """Balanced transition (size × size) over h from speed Ω with sub-steps doubled until within rtol."""
-    if drive.accel == 0.0:
-        return aug.substep_maps(drive, np.array([speed]), h)[0]
-    weights = aug.error_weights(abs(speed) + abs(drive.accel) * h, drive.accel)
-    m = 1
-
-    def full(mm):
-        hs = h / mm
-        starts = drive.starts(np.array([speed]), h, mm)[0]
-        E = aug.substep_maps(drive, starts, hs)
-        T = E[0]
-        for j in range(1, mm):
-            T = E[j] @ T
-        return T
-
-    T = full(m)
-    while True:
-        if 2 * m > MAX_SUBSTEPS:
-            raise TooStiff(f"more than {MAX_SUBSTEPS} Magnus sub-steps per {h:g} s step for rtol {rtol:g}")
-        T2 = full(2 * m)
-        if weighted_max(aug.physical(T - T2), weights) <= 0.5 * rtol:
-            return T2
-        T, m = T2, 2 * m
 
 
 def _piece_end_speed(kin: SpeedTable, t: float, h: float) -> float:

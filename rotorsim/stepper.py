@@ -42,15 +42,17 @@ from .timedomain.equations import stationary_loads
 from .timedomain.model import TimeDomainModel, spin_velocity
 from .timedomain.output import OutputMap, load_coefficients
 from .timedomain.propagators import (
-    MAX_SUBSTEPS,
     Augmented,
     Ramp,
     SpeedInterpolated,
     TooStiff,
     Torque,
+    crossed_kinks,
+    crossing_map,
+    direct_map,
     expm_taylor,
     fold,
-    weighted_max,
+    kink_speeds,
 )
 from .timedomain.settings import Force, Loads, SolverSettings
 
@@ -412,28 +414,22 @@ class RotorStepper:
         return 1 if self.max_substep is None else max(1, math.ceil(dt / self.max_substep - 1e-9))
 
     def _direct(self, drive, dt: float, speed: float) -> tuple[np.ndarray, int]:
-        """Physical step map (2n × size) of error-controlled Magnus sub-steps, for an input just changed."""
+        """Physical step map (2n × size) of error-controlled Magnus sub-steps, for an input just changed
+        or a step that passes a kink speed of a bearing table (split there)."""
         aug = self._augmented()
-        weights = aug.error_weights(abs(speed) + 100.0, drive.accel if isinstance(drive, Ramp) else 0.0)
-        m = self._first_substeps(dt)
-
-        def full(mm):
-            starts = drive.starts(np.array([speed]), dt, mm)[0]
-            E = aug.substep_maps(drive, starts, dt / mm)
-            T = E[0]
-            for j in range(1, mm):
-                T = E[j] @ T
-            return T
-
-        T = full(m)
-        while True:
-            if 2 * m > MAX_SUBSTEPS:
-                raise TooStiff(f"more than {MAX_SUBSTEPS} Magnus sub-steps per {dt:g} s step")
-            T2 = full(2 * m)
-            if weighted_max(aug.physical(T - T2), weights) <= 0.5 * self.model.solver.rtol:
-                break
-            T, m = T2, 2 * m
+        rtol, m = self.model.solver.rtol, self._first_substeps(dt)
+        kinks = self._kinks()
+        if kinks.size and crossed_kinks(kinks, drive, speed, dt).size:
+            return aug.physical(crossing_map(aug, drive, speed, dt, rtol, kinks, m)), m
+        T, m = direct_map(aug, drive, speed, dt, rtol, m, speed_ref=abs(speed) + 100.0)
         return aug.physical(T), m
+
+    def _kinks(self) -> np.ndarray:
+        aug = self._augmented()
+        hit = self.__dict__.get("_kink_cache")
+        if hit is None or hit[0] is not aug:
+            hit = self._kink_cache = (aug, kink_speeds(aug.c))
+        return hit[1]
 
     def _step_fast(self, dt: float, speed, acceleration) -> None:
         """One step by the fast propagators; which one depends only on the inputs of this and the last step."""
@@ -454,7 +450,7 @@ class RotorStepper:
                 self._held = (HELD_SPEED, speed)
             else:
                 drive = Ramp(acceleration)
-                if held == (HELD_ACCEL, acceleration):
+                if held == (HELD_ACCEL, acceleration) and not crossed_kinks(self._kinks(), drive, speed, dt).size:
                     key = ("ramp", dt, acceleration)
                     interp = self._interpolated(key, drive, dt, speed)
                     x = interp.step_folded(self._fold(key, interp.B), v, speed)
@@ -467,7 +463,7 @@ class RotorStepper:
             drive = self._torque_drive
             if drive is None or drive.torque != self.drive_torque or drive.polar_inertia != self.model.polar_inertia:
                 drive = self._torque_drive = Torque(self.drive_torque, self.model.polar_inertia, *self.load_model)
-            if held == (HELD_TORQUE, self.drive_torque):
+            if held == (HELD_TORQUE, self.drive_torque) and not crossed_kinks(self._kinks(), drive, self.speed, dt).size:
                 key = ("torque", dt, self.drive_torque)
                 interp = self._interpolated(key, drive, dt, self.speed)
                 x, m = interp.step_folded(self._fold(key, interp.B), v, self.speed), interp.substeps

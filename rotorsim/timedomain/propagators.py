@@ -366,6 +366,105 @@ def weighted_max(E: np.ndarray, weights: tuple[np.ndarray, np.ndarray]) -> float
     return float(np.max(np.abs(L @ E @ R)))
 
 
+def kink_speeds(coords: Coordinates) -> np.ndarray:
+    """Speeds (rad/s) where a speed-dependent bearing's coefficients are not continuously differentiable.
+
+    Linear interpolation kinks at every tabulated speed; PCHIP is C¹ inside its table; held
+    ends (``extrapolation = "hold"``) kink at the table's ends.  The step maps are smooth in
+    the step's start speed only between these: a step whose speeds pass one is split there
+    (:func:`crossing_map`) and no speed fit spans one (:meth:`SpeedInterpolated.fit`).
+    """
+    out: set[float] = set()
+    for term in coords.varying:
+        b = term.bearing
+        speeds = [float(x) for x in b.speeds]
+        if b.interpolation == "linear":
+            out.update(speeds[1:-1])
+        if b.extrapolation == "hold" or b.interpolation == "linear":
+            out.update((speeds[0], speeds[-1]))
+    return np.array(sorted(out))
+
+
+def step_end_speed(drive, speed: float, h: float) -> float:
+    """Ω at the end of a step of h from Ω (the spin the step maps' Gauss points follow)."""
+    if isinstance(drive, Ramp):
+        return speed + drive.accel * h
+    return drive.advance(speed, h, 1)[0]
+
+
+def crossed_kinks(kinks: np.ndarray, drive, speed: float, h: float) -> np.ndarray:
+    """The kink speeds strictly inside the speeds a step of h from Ω passes (monotonic within a step)."""
+    if not kinks.size:
+        return kinks
+    end = step_end_speed(drive, speed, h)
+    lo, hi = min(speed, end), max(speed, end)
+    tol = 1e-12 * max(1.0, abs(hi))
+    return kinks[(kinks > lo + tol) & (kinks < hi - tol)]
+
+
+def direct_map(aug: Augmented, drive, speed: float, h: float, rtol: float, substeps: int = 1, speed_ref=None):
+    """Balanced transition (size × size) of one step of h from Ω: Magnus sub-steps doubled until
+    two successive results differ by less than ½ rtol (the norm of :meth:`Augmented.error_weights`).
+
+    Returns (T, sub-steps used).  Exact (one exponential) at a constant speed.
+    """
+    if isinstance(drive, Ramp) and drive.accel == 0.0:
+        return aug.substep_maps(drive, np.array([speed]), h)[0], 1
+    if speed_ref is None:
+        speed_ref = abs(speed) + abs(drive.accel if isinstance(drive, Ramp) else 0.0) * h
+    weights = aug.error_weights(speed_ref, drive.accel if isinstance(drive, Ramp) else 0.0)
+
+    def full(mm):
+        starts = drive.starts(np.array([speed]), h, mm)[0]
+        E = aug.substep_maps(drive, starts, h / mm)
+        T = E[0]
+        for j in range(1, mm):
+            T = E[j] @ T
+        return T
+
+    m = max(1, int(substeps))
+    T = full(m)
+    while True:
+        if 2 * m > MAX_SUBSTEPS:
+            raise TooStiff(f"more than {MAX_SUBSTEPS} Magnus sub-steps per {h:g} s step for rtol {rtol:g}")
+        T2 = full(2 * m)
+        if weighted_max(aug.physical(T - T2), weights) <= 0.5 * rtol:
+            return T2, 2 * m
+        T, m = T2, 2 * m
+
+
+def crossing_map(aug: Augmented, drive, speed: float, h: float, rtol: float, kinks: np.ndarray, substeps: int = 1):
+    """Balanced transition of a step whose speeds pass kink speeds: the product of the
+    :func:`direct_map` of each piece between them (the coefficients are smooth on each).
+
+    The time a piece ends is where the step's spin reaches the kink: exact for a ramp, by
+    bisection on the drive's own spin for a torque drive.
+    """
+    crossed = crossed_kinks(kinks, drive, speed, h)
+    if speed > step_end_speed(drive, speed, h):
+        crossed = crossed[::-1]
+    T, t, w = np.eye(aug.size), 0.0, float(speed)
+    for kink in crossed:
+        if isinstance(drive, Ramp):
+            tau = (kink - w) / drive.accel
+        else:
+            lo, hi = 0.0, h - t
+            up = kink > w
+            for _ in range(60):
+                mid = 0.5 * (lo + hi)
+                if (drive.advance(w, mid, 1)[0] < kink) == up:
+                    lo = mid
+                else:
+                    hi = mid
+            tau = 0.5 * (lo + hi)
+        if tau > 0.0:
+            T = direct_map(aug, drive, w, tau, rtol, substeps)[0] @ T
+        t, w = t + tau, float(kink)
+    if h - t > 0.0:
+        T = direct_map(aug, drive, w, h - t, rtol, substeps)[0] @ T
+    return T
+
+
 # -- step maps interpolated in speed ----------------------------------------------------------
 class SpeedInterpolated:
     """Step maps T(Ω_k) of one (h, drive) as a Chebyshev series on a speed interval.
@@ -399,6 +498,8 @@ class SpeedInterpolated:
         self.aug, self.drive, self.h, self.rtol = aug, drive, float(h), float(rtol)
         self.degree = int(degree)
         self.first_substeps = self.substeps = max(1, int(substeps))
+        self.kinks = kink_speeds(aug.c)
+        self.terms = 0
         self.half_open = False
         self.fits = 0
         self.exponentials = 0
@@ -414,6 +515,29 @@ class SpeedInterpolated:
         if self.lo is None:
             return False
         return self.lo <= speed < self.hi if self.half_open else self.lo <= speed <= self.hi
+
+    def crosses(self, speed: float) -> bool:
+        """True if a step from Ω passes a kink speed of the bearings: no fit holds it (take :func:`crossing_map`)."""
+        return bool(self.kinks.size) and bool(crossed_kinks(self.kinks, self.drive, speed, self.h).size)
+
+    def _kink_free(self, lo: float, hi: float, at: float) -> tuple[float, float]:
+        """The part of [lo, hi] around ``at`` whose steps pass no kink speed.
+
+        A step from Ω passes the speeds between Ω and its end speed; the start speeds to avoid
+        around a kink κ are those within the largest speed change of a step over [lo, hi].
+        """
+        if not self.kinks.size:
+            return lo, hi
+        elo, ehi = self.drive.span(lo, hi, self.h)
+        up, down = max(ehi - hi, 0.0), max(lo - elo, 0.0)  # largest rise and fall of the speed in a step
+        for kink in self.kinks:
+            if kink - up < at < kink + down:
+                raise ValueError(f"a step from {at} rad/s passes the kink speed {kink} rad/s: use crossing_map")
+            if at <= kink - up:
+                hi = min(hi, kink - up)
+            else:
+                lo = max(lo, kink + down)
+        return lo, hi
 
     def fit_cell(self, speed: float, width: float) -> None:
         """Fit on the cell [i w, (i + 1) w) holding the speed, or its dyadic part holding it.
@@ -440,6 +564,7 @@ class SpeedInterpolated:
         aug, drive, h, tol = self.aug, self.drive, self.h, self.rtol
         lo, hi = float(min(lo, hi)), float(max(lo, hi))
         at = lo if at is None else float(at)
+        lo, hi = self._kink_free(lo, hi, at)
         if hi - lo < 1e-9 * max(1.0, abs(lo)):
             lo, hi = lo - 1e-6 * max(1.0, abs(lo)), hi + 1e-6 * max(1.0, abs(hi))
         accel_ref = drive.accel if isinstance(drive, Ramp) else 0.0
