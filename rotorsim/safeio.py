@@ -332,6 +332,28 @@ class AtomicOutput:
         folder = os.path.dirname(self.path)
         if folder:
             os.makedirs(folder, exist_ok=True)
+        try:
+            # Opening and locking the temporary file are one step for SIGINT and SIGTERM: a signal
+            # between the two (case 170 of the slow random interrupts) left a descriptor that
+            # nothing closed and a ``.partial`` file that nothing removed. Holding signals costs no
+            # promptness: nothing in the step waits (the lock is tried, never waited for).
+            with deferred_signals():
+                self._fd = self._open_temporary()
+            # From here the temporary file is ours (locked): an interrupt discards it.
+            os.ftruncate(self._fd, 0)  # a stale temporary file from a killed export
+            # The target may have appeared since the check above (another writer finished).
+            self.existed = _check_target(self.path, self.force)
+        except BaseException:
+            self._discard()
+            raise
+        return self
+
+    def _open_temporary(self) -> int:
+        """Open :attr:`temporary` and lock it; returns the descriptor of a file that is ours alone.
+
+        A file that another writer holds is left as it is (:class:`OutputBusy`): only a file we
+        hold the lock of is ever removed.
+        """
         flags = os.O_RDWR | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_CLOEXEC", 0)
         for _ in range(3):
             try:
@@ -340,26 +362,18 @@ class AtomicOutput:
                 raise OutputError(exc.errno or errno.EIO, f"{self.path}: cannot be written: {exc.strerror}", self.path) from None
             try:
                 _lock(fd, self.path, "it")
+                if _same_file(fd, self.temporary) and os.fstat(fd).st_nlink == 1:
+                    return fd
+                if _same_file(fd, self.temporary):  # a SIGKILL between link and unlink: it is the target too
+                    with contextlib.suppress(OSError):
+                        os.unlink(self.temporary)
             except BaseException:
                 os.close(fd)
                 raise
-            if _same_file(fd, self.temporary) and os.fstat(fd).st_nlink == 1:
-                break
-            if _same_file(fd, self.temporary):  # a SIGKILL between link and unlink: it is the target too
-                with contextlib.suppress(OSError):
-                    os.unlink(self.temporary)
-            os.close(fd)  # renamed away by the writer we waited for, or unlinked above: take a fresh one
-        else:
-            raise OutputBusy(errno.EBUSY, f"{self.path}: is being written by another process", self.path)
-        self._fd = fd
-        try:
-            os.ftruncate(fd, 0)  # a stale temporary file from a killed export
-            # The target may have appeared while we waited for the lock (another writer finished).
-            self.existed = _check_target(self.path, self.force)
-        except BaseException:
-            self._discard()
-            raise
-        return self
+            # Renamed away by a writer that finished between our open and our lock, or unlinked
+            # above: take a fresh one.
+            os.close(fd)
+        raise OutputBusy(errno.EBUSY, f"{self.path}: is being written by another process", self.path)
 
     def __exit__(self, exc_type, exc, tb) -> bool:
         if exc_type is None:

@@ -50,7 +50,7 @@ SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGKILL)
 COMMANDS = ("simulate", "simulate", "replay", "fmu")  # the log is the delicate one: half the cases
 OLD = b"the previous file\n"
 #: Deterministic cases below, for docs/reliability.md: the two-writer, same-file, refusal and full-disk tests.
-DETERMINISTIC_CASES = 29
+DETERMINISTIC_CASES = 30
 
 
 def seed(slow: bool) -> int:
@@ -248,11 +248,6 @@ def interrupt_case(bench: Bench, case: int, slow: bool) -> None:
 
             check_export(target, status, line, old, complete_fmu)
     except AssertionError as failure:
-        if "temporary file of an export was left behind" in str(failure):
-            # Known, not yet mended: a KeyboardInterrupt between os.open of the temporary file and the
-            # try that discards it (safeio.AtomicOutput.__enter__, around the lock) leaves .NAME.partial
-            # behind; the target is untouched and the next export truncates it (docs/reliability.md).
-            pytest.xfail(f"{where}: interrupt inside AtomicOutput.__enter__ left the temporary file")
         raise AssertionError(f"{where} (exit {status}, stderr {err!r}): {failure}") from None
 
 
@@ -331,6 +326,43 @@ def test_two_writers_of_one_export(bench, tmp_path):
         one_line(err) == f"rotorsim: error: {csv}: it is being written by another process; wait for it or choose another output"
     )
     assert csv.read_bytes() == b"the other writer's data\n" and not os.path.exists(partial_name(csv))
+
+
+def test_ctrl_c_of_a_second_export_leaves_the_first_writers_temporary_file(bench, tmp_path):
+    """``replay --csv same.csv --force`` sent SIGINT while another process writes same.csv (held
+    still with SIGSTOP, so that it holds its lock the whole time): each ends, interrupted or
+    refused, and the other's temporary file is the same file, unchanged, published whole later.
+
+    The lock is tried, never waited for (safeio.AtomicOutput), so the second command ends at its
+    refusal; the SIGINT lands anywhere from its start to then, around the temporary file's
+    opening and locking among others (the steps one by one: tests/test_safeio.py)."""
+    csv = tmp_path / "same.csv"
+    temporary = Path(partial_name(csv))
+    args = ["replay", bench.log, "--csv", csv, "--force"]
+    first = bench.server.start(args, tmp_path, tmp_path / "o1", tmp_path / "e1")
+    wait_for_bytes(temporary, 10_000)
+    os.kill(first, signal.SIGSTOP)
+    try:
+        held = temporary.stat()
+        status, err, seconds = bench.run(args)
+        assert status == 2, err
+        assert one_line(err) == (
+            f"rotorsim: error: {csv}: it is being written by another process; wait for it or choose another output"
+        )
+        for delay in np.linspace(0.0, seconds, 8):
+            status, err, _ = bench.run(args, signal.SIGINT, delay)
+            where = f"SIGINT {delay:.3f} s into the second writer (exit {status}, stderr {err!r})"
+            if status == 130:
+                assert one_line(err).startswith("rotorsim: interrupted; "), where
+            else:  # refused before the signal, or signalled before the command installed its handlers
+                assert status in (2, -signal.SIGINT) or (status == 1 and "KeyboardInterrupt" in err), where
+            now = temporary.stat()
+            assert (now.st_ino, now.st_size, now.st_mtime_ns) == (held.st_ino, held.st_size, held.st_mtime_ns), where
+            assert not csv.exists(), where
+    finally:
+        os.kill(first, signal.SIGCONT)
+    assert bench.server.wait(first) == 0, (tmp_path / "e1").read_text()
+    assert csv.read_bytes() == bench.csv and not temporary.exists()
 
 
 def _head(result, n: int) -> dict:

@@ -147,3 +147,115 @@ def test_outcomes_are_recorded_within_a_command(tmp_path):
             Path(out.temporary).write_text("a")
         assert safeio.outcomes() == [f"{tmp_path / 'a.csv'} was written"]
     assert safeio.outcomes() == []
+
+
+# -- a signal at every step of opening an export --------------------------------------------------
+
+
+class _SignalAfterCall:
+    """Sends this process a real SIGINT as the k-th watched call returns (or raises): a Ctrl-C landing
+    right after that step. Watched: every ``os`` and ``signal`` function rotorsim.safeio calls, and its
+    own helpers (``_check_target``, ``_lock``, ``_same_file`` ...), while :attr:`armed`. Python runs the
+    handler then and there (``raise_signal`` checks at once), so the handler in place decides: the
+    default one raises KeyboardInterrupt out of the call, as at the next bytecode after it."""
+
+    HELPERS = ("_check_not_input", "_check_target", "_lock", "_same_file", "_sync_folder")
+
+    def __init__(self, monkeypatch, k: int):
+        self.k, self.calls, self.armed, self.fired = k, 0, False, None
+        for name in self.HELPERS:
+            monkeypatch.setattr(safeio, name, self._watch(name, getattr(safeio, name)))
+        monkeypatch.setattr(safeio, "os", self._module(os))
+        monkeypatch.setattr(safeio, "signal", self._module(signal))
+
+    def _watch(self, name, function):
+        def watched(*args, **kwargs):
+            try:
+                return function(*args, **kwargs)
+            finally:
+                if self.armed:
+                    self.calls += 1
+                    if self.calls == self.k:
+                        self.fired = name
+                        signal.raise_signal(signal.SIGINT)
+
+        return watched
+
+    def _module(self, module):
+        trap = self
+
+        class Watched:
+            def __getattr__(self, name):
+                value = getattr(module, name)
+                return trap._watch(f"{module.__name__}.{name}", value) if callable(value) and name[0] != "_" else value
+
+        return Watched()
+
+
+def _descriptors() -> set[str]:
+    return set(os.listdir("/proc/self/fd"))
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self/fd") or safeio.fcntl is None, reason="needs /proc/self/fd and flock")
+@pytest.mark.parametrize("before", ["nothing", "a previous file", "a stale temporary", "another writer"])
+def test_ctrl_c_at_any_step_of_opening_an_export_leaves_no_temporary(tmp_path, monkeypatch, before):
+    """A SIGINT after each step of ``AtomicOutput.__enter__`` in turn (random interrupts of
+    ``replay --csv`` found one that left ``.run.partial.csv``, case 170 of the slow run).
+
+    Reference: the file system before and after. The target is as it was; no temporary file of
+    ours is left; a temporary file that another writer holds (locked) is never removed nor
+    changed; our descriptor is closed. Every step is tried, until __enter__ runs to its end with
+    no signal, and then the export must work."""
+    k = 0
+    while True:
+        k += 1
+        folder = tmp_path / f"k{k}"
+        folder.mkdir()
+        target = folder / "run.csv"
+        temporary = Path(safeio.partial_name(target))
+        other = None
+        if before == "a previous file":
+            target.write_bytes(b"the previous file\n")
+        elif before == "a stale temporary":
+            temporary.write_bytes(b"left by a killed export\n")
+        elif before == "another writer":
+            other = safeio.atomic_output(target, force=True).__enter__()
+            temporary.write_bytes(b"the other writer's data\n")
+            other_inode = temporary.stat().st_ino
+        target_before = target.read_bytes() if target.exists() else None
+        temporary_before = temporary.read_bytes() if temporary.exists() else None
+        fds = _descriptors()
+        trap = _SignalAfterCall(monkeypatch, k)
+        out = safeio.atomic_output(target, force=True)
+        trap.armed = True
+        try:
+            out.__enter__()
+        except (KeyboardInterrupt, safeio.OutputBusy) as exc:
+            trap.armed = False
+            where = f"SIGINT after call {k} ({trap.fired}), {before}: {exc!r}"
+            assert isinstance(exc, KeyboardInterrupt) or before == "another writer", where
+            assert (target.read_bytes() if target.exists() else None) == target_before, where
+            if before == "another writer":
+                assert temporary.stat().st_ino == other_inode, where
+                assert temporary.read_bytes() == temporary_before, where
+            elif before == "a stale temporary":
+                assert not temporary.exists() or temporary.read_bytes() == temporary_before, where
+            else:
+                assert not temporary.exists(), f"{where}: the temporary file was left"
+            assert _descriptors() == fds, f"{where}: a descriptor was left open"
+            if other is not None:
+                other.__exit__(None, None, None)
+                assert target.read_bytes() == b"the other writer's data\n" and not temporary.exists(), where
+            if trap.fired is None:  # every step was tried: busy without a signal
+                assert isinstance(exc, safeio.OutputBusy), where
+                break
+            continue
+        finally:
+            trap.armed = False
+            monkeypatch.undo()
+        assert trap.fired is None and before != "another writer"  # every step was tried
+        temporary.write_bytes(b"the new file\n")
+        out.__exit__(None, None, None)
+        assert target.read_bytes() == b"the new file\n" and not temporary.exists()
+        break
+    assert k > 5
