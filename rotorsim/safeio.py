@@ -34,7 +34,7 @@ import os
 import signal
 import stat
 import threading
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 
 try:
@@ -244,15 +244,19 @@ def _sync_folder(folder: str) -> None:
 
 
 @contextlib.contextmanager
-def deferred_signals(signums: tuple[int, ...] | None = None) -> Iterator[None]:
+def deferred_signals(signums: tuple[int, ...] | None = None) -> Iterator[list[int]]:
     """Hold SIGINT and SIGTERM until the block ends, then act on the first that came.
 
     For the few steps that must not be cut in two (closing a log, publishing an export). Only
     the main thread can change signal handlers; elsewhere this does nothing (signals are run
     in the main thread anyway).
+
+    Yields the list of the signals held so far (it grows while the block runs), for a block
+    that would rather not take a step it cannot undo once a signal has come
+    (:func:`open_exclusive`). Nested, the inner block hands what it held to the outer one.
     """
     if threading.current_thread() is not threading.main_thread():
-        yield
+        yield []
         return
     if signums is None:
         signums = tuple(s for s in (signal.SIGINT, getattr(signal, "SIGTERM", None)) if s is not None)
@@ -277,13 +281,53 @@ def deferred_signals(signums: tuple[int, ...] | None = None) -> Iterator[None]:
     try:
         for s in signums:
             previous[s] = signal.signal(s, hold)
-        yield
+        yield caught
     finally:
+        # The handlers are put back with the signals blocked: one landing between two of them ran
+        # its handler then and there (a KeyboardInterrupt), and the next one stayed ``hold``.
+        # Blocked, it waits in the kernel and goes to the restored handler as they are unblocked.
+        block = getattr(signal, "pthread_sigmask", None)
+        mask = block(signal.SIG_BLOCK, signums) if block is not None else None
         holding[0] = False
-        for s, handler in previous.items():
-            signal.signal(s, handler if handler is not None else signal.SIG_DFL)
+        try:
+            for s, handler in previous.items():
+                signal.signal(s, handler if handler is not None else signal.SIG_DFL)
+        finally:
+            if mask is not None:
+                block(signal.SIG_SETMASK, mask)
         if caught:
             deliver(caught[0])
+
+
+def _one_line(failure: BaseException) -> str:
+    text = str(failure) if isinstance(failure, OutputError) else f"{type(failure).__name__}: {failure}".rstrip(": ")
+    return text.splitlines()[0] if text else type(failure).__name__
+
+
+@contextlib.contextmanager
+def _cleaning_up_after(failure: BaseException | None, outcome: Callable[[], str]) -> Iterator[None]:
+    """Run the block, a cleanup after ``failure`` (on its way out), as one step for SIGINT and SIGTERM.
+
+    A signal that comes during the cleanup is acted on once it is done, so that it cannot cut
+    the cleanup in two (a ``.partial`` file left). Its exception is then the one that goes on
+    and that the user sees (a Ctrl-C is obeyed: the command line says "interrupted" and exits
+    130), with ``failure`` as its ``__context__``; it carries what ``failure`` would have told:
+    its notes, its message if it was an error (not itself an interrupt), and ``outcome()``,
+    what the output holds after the cleanup.
+    """
+    try:
+        with deferred_signals():
+            yield
+    except BaseException as interrupt:
+        if failure is not None and interrupt is not failure:
+            notes = list(getattr(failure, "__notes__", ()))
+            if isinstance(failure, Exception):
+                notes.append(f"after the error {_one_line(failure)}")
+            notes.append(outcome())
+            for note in notes:
+                if note not in getattr(interrupt, "__notes__", ()):
+                    interrupt.add_note(note)
+        raise
 
 
 class AtomicOutput:
@@ -343,8 +387,8 @@ class AtomicOutput:
             os.ftruncate(self._fd, 0)  # a stale temporary file from a killed export
             # The target may have appeared since the check above (another writer finished).
             self.existed = _check_target(self.path, self.force)
-        except BaseException:
-            self._discard()
+        except BaseException as failure:
+            self._discard(failure)
             raise
         return self
 
@@ -381,19 +425,26 @@ class AtomicOutput:
                 with deferred_signals():
                     self._publish()
             except BaseException as failure:
-                self._discard()
-                if isinstance(failure, OSError) and not isinstance(failure, OutputError):
-                    raise self._failed(failure) from failure
-                if not isinstance(failure, OutputError):
-                    failure.add_note(self.outcome)
-                raise
+                told = self._discard(failure)
+                if told is failure:
+                    raise
+                raise told from failure
             return False
-        self._discard()
-        if isinstance(exc, OSError) and not isinstance(exc, OutputError):
-            raise self._failed(exc) from exc
-        if exc is not None and not isinstance(exc, OutputError):
-            exc.add_note(self.outcome)  # what an interrupt left (the command line prints it)
+        told = self._discard(exc)
+        if told is not exc:
+            raise told from exc
         return False
+
+    def _told(self, failure: BaseException | None) -> BaseException | None:
+        """``failure`` as the user is to see it: an ``OSError`` becomes an :class:`OutputError` naming
+        the target and saying what was kept; an interrupt gets a note saying so (the command line
+        prints it)."""
+        if failure is None or isinstance(failure, OutputError):
+            return failure
+        if isinstance(failure, OSError):
+            return self._failed(failure)
+        failure.add_note(self.outcome)
+        return failure
 
     def _failed(self, exc: OSError) -> OutputError:
         return OutputError(
@@ -429,19 +480,28 @@ class AtomicOutput:
         self._fd = None
         os.close(fd)
 
-    def _discard(self) -> None:
-        fd, self._fd = self._fd, None
-        if fd is None:
-            return
-        try:
-            if _same_file(fd, self.path):
-                self.written = True  # interrupted after the rename: the target is complete
-            if _same_file(fd, self.temporary):
-                os.unlink(self.temporary)
-        except OSError:
-            pass
-        finally:
-            os.close(fd)
+    def _discard(self, failure: BaseException | None = None) -> BaseException | None:
+        """Remove the temporary file and close it after ``failure``; returns ``failure`` as told
+        (:meth:`_told`). One step for SIGINT and SIGTERM, the telling included.
+
+        A second signal landing here (between the identity check and the unlink) left
+        ``.partial`` behind, and one here or just after replaced ``failure`` before its note
+        was added. It is now acted on after the cleanup, and carries ``failure``'s notes and
+        message and :attr:`outcome` (:func:`_cleaning_up_after`).
+        """
+        with _cleaning_up_after(failure, lambda: self.outcome):
+            fd, self._fd = self._fd, None
+            if fd is not None:
+                try:
+                    if _same_file(fd, self.path):
+                        self.written = True  # interrupted after the rename: the target is complete
+                    if _same_file(fd, self.temporary):
+                        os.unlink(self.temporary)
+                except OSError:
+                    pass
+                finally:
+                    os.close(fd)
+            return self._told(failure)
 
 
 def atomic_output(path: str | os.PathLike, *, force: bool | None = None, inputs: Iterable | None = None) -> AtomicOutput:
@@ -472,57 +532,116 @@ def open_exclusive(path: str | os.PathLike, *, force: bool | None = None, inputs
 
     Returns a descriptor open for reading and writing, at offset 0 of an empty file at
     ``path``; the lock is held until it is closed. An existing target is refused without
-    ``force``; with it, a fresh file is renamed onto the path (a reader of the old file keeps
-    its data), after making sure that no other process is writing the old one.
+    ``force``; with it, a fresh file ``.NAME.PID.new`` is renamed onto the path (a reader of the
+    old file keeps its data), after making sure that no other process is writing the old one.
 
     Raises
     ------
     SameAsInput, OutputExists, OutputBusy, OutputError
+
+    Notes
+    -----
+    The steps are one step for SIGINT and SIGTERM (held for it: nothing in it waits, the locks
+    are tried and the old file is opened without blocking). A signal that came is acted on at
+    the end, after undoing what the call made, so that a Ctrl-C anywhere in it leaves no new
+    file without ``force``, the previous log untouched with it, no ``.new`` file and no open
+    descriptor; its exception has a note saying what ``path`` holds. With ``force`` the rename
+    is not made once a signal has come; one that lands in the rename itself (after the last
+    look) finds the previous log replaced: the fresh file is removed too, and the note says so.
     """
     path = os.fspath(path)
     force, inputs = _resolve(force, inputs)
     _check_not_input(path, inputs)
-    folder = os.path.dirname(path)
-    cloexec = getattr(os, "O_CLOEXEC", 0)
-    try:
-        fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_EXCL | cloexec, 0o666)
-    except FileExistsError:
-        fd = None
-    except OSError as exc:
-        raise OutputError(exc.errno or errno.EIO, f"{path}: cannot be created: {exc.strerror}", path) from None
-    if fd is not None:
+    while True:
+        log = _NewLog(path)
         try:
-            _lock(fd, path, "this log")
-            if not _same_file(fd, path):
-                raise OutputBusy(errno.EBUSY, f"{path}: was replaced by another process while being created", path)
-        except BaseException:
-            os.close(fd)
+            with deferred_signals() as caught:
+                log.make(force, caught)
+                if caught:
+                    log.undo()  # acted on as the block ends
+        except BaseException as failure:
+            log.undo(failure)
+            if not isinstance(failure, OutputError):
+                failure.add_note(log.outcome)
             raise
-        return fd
-    _check_target(path, force)
-    try:
-        old = os.open(path, os.O_RDONLY | os.O_NONBLOCK | cloexec)
-    except OSError as exc:
-        raise OutputError(exc.errno or errno.EIO, f"{path}: cannot be opened: {exc.strerror}", path) from None
-    try:
-        if not stat.S_ISREG(os.fstat(old).st_mode):
-            raise OutputError(errno.EISDIR, f"{path}: is {_kind(os.fstat(old).st_mode)}, not a file that can be written", path)
-        _lock(old, path, "this log")  # the writer of the old file, if any, still holds it
-        if not _same_file(old, path):
-            raise OutputBusy(errno.EBUSY, f"{path}: was replaced by another process while being opened", path)
-        temporary = os.path.join(folder, f".{os.path.basename(path)}.{os.getpid()}.new")
+        if log.fd is not None:
+            return log.fd
+        # A signal came and was undone, but its handler let the program go on: start again.
+
+
+class _NewLog:
+    """What :func:`open_exclusive` has made so far, to undo it."""
+
+    def __init__(self, path: str):
+        self.path = path
+        self.fd: int | None = None  # the new log, once created
+        self.name = path  # where the new log is: ``path``, or the ``.new`` file until the rename
+        self.ours = False  # locked by us and still at ``name``: ours to remove
+        self.old: int | None = None  # the previous log (with force), locked until the rename
+        self.existed = False
+        self.replaced = False
+
+    @property
+    def outcome(self) -> str:
+        """What ``path`` holds after an undo, in words, for messages."""
+        if self.replaced:
+            return f"{self.path} was not written; the previous {os.path.basename(self.path)} was replaced as the interrupt came, and nothing was left in its place"
+        if self.existed:
+            return f"{self.path} was not written; the previous {os.path.basename(self.path)} is kept"
+        return f"{self.path} was not written; nothing was left in its place"
+
+    def make(self, force: bool, caught: list[int]) -> None:
+        path = self.path
+        cloexec = getattr(os, "O_CLOEXEC", 0)
         try:
-            fd = os.open(temporary, os.O_RDWR | os.O_CREAT | os.O_EXCL | cloexec, 0o666)
+            self.fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_EXCL | cloexec, 0o666)
+        except FileExistsError:
+            self.existed = True
         except OSError as exc:
             raise OutputError(exc.errno or errno.EIO, f"{path}: cannot be created: {exc.strerror}", path) from None
+        if self.fd is not None:
+            _lock(self.fd, path, "this log")
+            if not _same_file(self.fd, path):
+                raise OutputBusy(errno.EBUSY, f"{path}: was replaced by another process while being created", path)
+            self.ours = True
+            return
+        self.existed = _check_target(path, force)
         try:
-            _lock(fd, path, "this log")
-            os.replace(temporary, path)
-        except BaseException:
-            with contextlib.suppress(OSError):
-                os.unlink(temporary)
-            os.close(fd)
-            raise
-        return fd
-    finally:
+            self.old = os.open(path, os.O_RDONLY | os.O_NONBLOCK | cloexec)
+        except OSError as exc:
+            raise OutputError(exc.errno or errno.EIO, f"{path}: cannot be opened: {exc.strerror}", path) from None
+        mode = os.fstat(self.old).st_mode
+        if not stat.S_ISREG(mode):
+            raise OutputError(errno.EISDIR, f"{path}: is {_kind(mode)}, not a file that can be written", path)
+        _lock(self.old, path, "this log")  # the writer of the old file, if any, still holds it
+        if not _same_file(self.old, path):
+            raise OutputBusy(errno.EBUSY, f"{path}: was replaced by another process while being opened", path)
+        self.name = os.path.join(os.path.dirname(path), f".{os.path.basename(path)}.{os.getpid()}.new")
+        try:
+            self.fd = os.open(self.name, os.O_RDWR | os.O_CREAT | os.O_EXCL | cloexec, 0o666)
+        except OSError as exc:
+            raise OutputError(exc.errno or errno.EIO, f"{path}: cannot be created: {exc.strerror}", path) from None
+        self.ours = True
+        _lock(self.fd, path, "this log")  # a file no other process knows of: never busy
+        if caught:
+            return  # a Ctrl-C came: the previous log stays (the caller undoes the fresh file)
+        os.replace(self.name, path)
+        self.name, self.replaced = path, True
+        old, self.old = self.old, None
         os.close(old)
+
+    def undo(self, failure: BaseException | None = None) -> None:
+        """Remove the new file if it is ours and close what is open; one step for SIGINT and SIGTERM."""
+        with _cleaning_up_after(failure, lambda: self.outcome):
+            fd, self.fd = self.fd, None
+            old, self.old = self.old, None
+            try:
+                if fd is not None and self.ours and _same_file(fd, self.name):
+                    os.unlink(self.name)
+            except OSError:
+                pass
+            finally:
+                for descriptor in (fd, old):
+                    if descriptor is not None:
+                        with contextlib.suppress(OSError):
+                            os.close(descriptor)

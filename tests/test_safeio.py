@@ -163,6 +163,7 @@ class _SignalAfterCall:
 
     def __init__(self, monkeypatch, k: int):
         self.k, self.calls, self.armed, self.fired = k, 0, False, None
+        self.names: list[str] = []  # the watched calls so far, the k-th included
         for name in self.HELPERS:
             monkeypatch.setattr(safeio, name, self._watch(name, getattr(safeio, name)))
         monkeypatch.setattr(safeio, "os", self._module(os))
@@ -173,8 +174,9 @@ class _SignalAfterCall:
             try:
                 return function(*args, **kwargs)
             finally:
-                if self.armed:
+                if self.armed and self.calls < self.k:
                     self.calls += 1
+                    self.names.append(name)
                     if self.calls == self.k:
                         self.fired = name
                         signal.raise_signal(signal.SIGINT)
@@ -258,4 +260,140 @@ def test_ctrl_c_at_any_step_of_opening_an_export_leaves_no_temporary(tmp_path, m
         out.__exit__(None, None, None)
         assert target.read_bytes() == b"the new file\n" and not temporary.exists()
         break
+    assert k > 5
+
+
+def _handlers() -> tuple:
+    return signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self/fd") or safeio.fcntl is None, reason="needs /proc/self/fd and flock")
+@pytest.mark.parametrize("force", [False, True], ids=["no force", "force"])
+@pytest.mark.parametrize("previous", [False, True], ids=["no log", "a previous log"])
+def test_ctrl_c_at_any_step_of_opening_a_log_undoes_it(tmp_path, monkeypatch, force, previous):
+    """A SIGINT after each step of ``open_exclusive`` (the MCAP log's creation) in turn.
+
+    Reference: the file system and the descriptor table before and after. Before the fix, a
+    SIGINT after ``os.open`` of ``.run.mcap.PID.new`` left it behind and its descriptor open
+    (force), and one after creating ``run.mcap`` left it empty (no force). Now: without force no
+    new file; with force the previous log as it was, no ``.new`` file; no descriptor; the signal
+    handlers as they were; the exception's note says what ``run.mcap`` holds. One case only
+    cannot keep the previous log: a signal landing in the rename onto it (or after it, as the
+    call ends) finds it replaced; the fresh file is removed and the note says so. Every step
+    is tried, until the call runs to its end with no signal."""
+    k = 0
+    while True:
+        k += 1
+        folder = tmp_path / f"k{k}"
+        folder.mkdir()
+        log = folder / "run.mcap"
+        if previous:
+            log.write_bytes(b"the previous log\n")
+        fds, handlers = _descriptors(), _handlers()
+        trap = _SignalAfterCall(monkeypatch, k)
+        trap.armed = True
+        try:
+            fd = safeio.open_exclusive(log, force=force)
+        except (KeyboardInterrupt, safeio.OutputExists) as exc:
+            trap.armed = False
+            where = f"SIGINT after call {k} ({trap.fired}), {'force' if force else 'no force'}, {previous=}: {exc!r}"
+            replaced = previous and force and "os.replace" in trap.names
+            left = sorted(p.name for p in folder.iterdir())
+            assert left == (["run.mcap"] if previous and not replaced else []), f"{where}: left {left}"
+            if previous and not replaced:
+                assert log.read_bytes() == b"the previous log\n", where
+            assert _descriptors() == fds, f"{where}: a descriptor was left open"
+            assert _handlers() == handlers, f"{where}: the signal handlers were not restored"
+            if trap.fired is None:  # every step was tried: refused without a signal
+                assert isinstance(exc, safeio.OutputExists) and previous and not force, where
+                break
+            assert isinstance(exc, KeyboardInterrupt), where
+            said = "was replaced as the interrupt came" if replaced else "is kept" if previous else "nothing was left"
+            notes = getattr(exc, "__notes__", ())
+            assert not notes or any(said in note for note in notes), where
+            if "os.open" in trap.names:  # from here it may have made something: it says what is left
+                assert notes, f"{where}: no note of what {log.name} holds"
+            continue
+        finally:
+            trap.armed = False
+            monkeypatch.undo()
+        assert trap.fired is None and not (previous and not force), f"call {k} ({trap.fired})"
+        try:
+            assert os.fstat(fd).st_ino == log.stat().st_ino and log.read_bytes() == b""
+            assert sorted(p.name for p in folder.iterdir()) == ["run.mcap"]
+        finally:
+            os.close(fd)
+        assert _descriptors() == fds and _handlers() == handlers
+        break
+    assert k > 5
+
+
+def _chain(exc: BaseException) -> list[BaseException]:
+    seen = []
+    while exc is not None and exc not in seen:
+        seen.append(exc)
+        exc = exc.__context__
+    return seen
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self/fd") or safeio.fcntl is None, reason="needs /proc/self/fd and flock")
+@pytest.mark.parametrize("previous", [False, True], ids=["no target", "a previous file"])
+@pytest.mark.parametrize("first", ["ValueError", "OSError", "KeyboardInterrupt"])
+def test_ctrl_c_at_any_step_of_discarding_a_failed_export(tmp_path, monkeypatch, previous, first):
+    """The block fails (an error, a full disk, a Ctrl-C), then a second SIGINT lands after each
+    step of ``AtomicOutput``'s cleanup in turn.
+
+    Reference: the file system before and after, and the exception. Before the fix, a SIGINT
+    between the identity check and the unlink left ``.partial`` behind, and any of them replaced
+    the first exception before its note was added. Now: the target is as it was, no temporary
+    file, no descriptor, the handlers restored; the second interrupt is what goes on (Ctrl-C is
+    obeyed), with the first as its ``__context__``, and it carries the first one's message (if
+    it was an error) and what the target holds, which the command line prints."""
+    failures = {
+        "ValueError": lambda: ValueError("the block failed"),
+        "OSError": lambda: OSError(errno.ENOSPC, "No space left on device"),
+        "KeyboardInterrupt": KeyboardInterrupt,
+    }
+    k = 0
+    while True:
+        k += 1
+        folder = tmp_path / f"k{k}"
+        folder.mkdir()
+        target = folder / "run.csv"
+        if previous:
+            target.write_bytes(b"the previous file\n")
+        fds, handlers = _descriptors(), _handlers()
+        trap = _SignalAfterCall(monkeypatch, k)
+        failure = failures[first]()
+        seen = None
+        try:
+            with safeio.atomic_output(target, force=True) as out:
+                Path(out.temporary).write_bytes(b"half a file\n")
+                trap.armed = True
+                raise failure
+        except BaseException as exc:  # noqa: BLE001 - KeyboardInterrupt is what is tested
+            seen = exc
+        finally:
+            trap.armed = False
+            monkeypatch.undo()
+        where = f"{first}, then SIGINT after call {k} ({trap.fired}), {previous=}: {seen!r}"
+        assert sorted(p.name for p in folder.iterdir()) == (["run.csv"] if previous else []), where
+        if previous:
+            assert target.read_bytes() == b"the previous file\n", where
+        assert _descriptors() == fds, f"{where}: a descriptor was left open"
+        assert _handlers() == handlers, f"{where}: the signal handlers were not restored"
+        kept = "the previous run.csv is kept" if previous else "nothing was left in its place"
+        notes = getattr(seen, "__notes__", ())
+        if trap.fired is None:  # every step was tried: the first exception, as without a signal
+            if first == "OSError":
+                assert isinstance(seen, safeio.OutputError) and seen.__cause__ is failure, where
+                assert str(seen).endswith(kept), where
+            else:
+                assert seen is failure and any(kept in note for note in notes), where
+            break
+        assert isinstance(seen, KeyboardInterrupt) and seen is not failure, where
+        assert failure in _chain(seen), f"{where}: the first exception is not in the chain"
+        assert any(kept in note for note in notes), f"{where}: no note of what the target holds"
+        if first != "KeyboardInterrupt":
+            assert any(note.startswith("after the error ") and first in note for note in notes), where
     assert k > 5
