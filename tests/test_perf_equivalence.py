@@ -163,6 +163,18 @@ def test_modal_basis_sparse_matches_dense(uniform_fine, monkeypatch, speed_rpm):
     np.testing.assert_allclose(sparse.T @ M @ sparse, np.eye(16), atol=1e-10)
 
 
+def test_modal_basis_refuses_a_dense_fallback_that_cannot_fit(uniform_fine, monkeypatch):
+    """Where the sparse path cannot confirm its modes (round-off of a 20000-element mesh did that
+    once, before the deeper shifts), a model too large to solve densely gets a clear error, not
+    a 48 GiB allocation (here the limit is lowered to this model)."""
+    from rotorsim.analysis import reduction
+
+    monkeypatch.setattr(reduction, "DENSE_MAX_DOF", uniform_fine.ndof - 1)
+    monkeypatch.setattr(reduction, "_sparse_plane_bases", lambda *a: None)
+    with pytest.raises(ValueError, match=r"could not confirm the lowest 8 modes.*GiB; a coarser mesh"):
+        modal_basis(uniform_fine, 100.0, 8)
+
+
 def test_full_model_coordinates_are_the_system_matrices(general_fine):
     """Without a basis the coordinates skip the projection Pᵀ A P with P = I: exactly the same."""
     c = Coordinates(general_fine, None, 0.0)

@@ -11,6 +11,10 @@ import scipy.sparse.linalg
 from ..system import System
 from ._sparse import sparse_matrices, start_vector, symmetric_factor, symmetric_negative_pivots, use_sparse
 
+#: Largest model (DOFs) the reduction solves densely when the sparse path cannot confirm its modes:
+#: the dense K, M, N of 12000 DOFs take 3.2 GiB.
+DENSE_MAX_DOF = 12000
+
 
 def modal_basis(system: System, speed: float, modes_per_plane: int) -> np.ndarray:
     """Transformation φ (n × 2r) of Eq. (33) from the per-plane problems at speed Ω (rad/s).
@@ -37,6 +41,13 @@ def modal_basis(system: System, speed: float, modes_per_plane: int) -> np.ndarra
         blocks = _sparse_plane_bases(system, speed, r)
         if blocks is not None:
             return scipy.linalg.block_diag(*blocks)
+    if system.ndof > DENSE_MAX_DOF:
+        need = 3 * system.ndof**2 * 8 / 2**30
+        raise ValueError(
+            f"the sparse eigensolver could not confirm the lowest {r} modes per plane at {speed:.6g} rad/s, and the "
+            f"dense solve of this {system.ndof}-DOF model would need about {need:.0f} GiB; a coarser mesh "
+            f"(fewer subdivisions) gives the same low modes"
+        )
     K = system.K - speed**2 * system.N
     blocks = []
     for sl in (slice(0, h), slice(h, 2 * h)):
@@ -62,9 +73,14 @@ def _sparse_plane_bases(system: System, speed: float, r: int):
         # For physical inertias −m ≤ n ≤ m and k ≥ 0, so every eigenvalue is ≥ −Ω²: a shift
         # below that makes "nearest the shift" the same as "lowest"; the inertia count
         # below checks it.
-        sigma = -1.1 * speed**2 - 1.0
-        factor = symmetric_factor(k - sigma * m)
-        if factor is None or symmetric_negative_pivots(factor) != 0:
+        # The pivots of a very fine mesh (entries spanning ~1e19 at 20000 elements) can come out
+        # negative by round-off at the first shift: deeper shifts make k − σ m more dominant.
+        for depth in (1.0, 10.0, 100.0):
+            sigma = -depth * (1.1 * speed**2 + 1.0)
+            factor = symmetric_factor(k - sigma * m)
+            if factor is not None and symmetric_negative_pivots(factor) == 0:
+                break
+        else:
             return None
         op_inverse = scipy.sparse.linalg.LinearOperator((h, h), matvec=factor.solve, dtype=float)
         try:
