@@ -21,13 +21,9 @@ from .elements.shaft import deflection, shaft_matrices
 from .model import Bearing, ModelError, Rotor
 from .system import System
 
-#: Limit on the eigenvalue spread of K q = λ M q (see :func:`conditioning`) beyond which
-#: :func:`assemble` warns. Measured on 1500 random extreme rotors (lengths 0.1 mm .. 1 m,
-#: radii 2 mm .. 0.1 m, bearings 1e6 .. 1e17 N/m) against the eigenvalues of the same matrices
-#: in 50 digits: the lowest natural frequencies are off by up to about 200 ε·κ, so at most
-#: 2.3e-4 below this limit (tests/test_hardening_numerics.py). The paper's rotors are at 1e5,
-#: the general rotor meshed into 875 elements at 3e9.
-CONDITION_LIMIT = 1e10
+#: Bound on the relative round-off error of the lowest natural frequency beyond which
+#: :func:`assemble` warns (:func:`rotorsim.accuracy.lowest_mode_accuracy`). CALIBRATION-PENDING
+ACCURACY_LIMIT = 1e-3
 
 
 class IllConditionedWarning(UserWarning):
@@ -331,7 +327,7 @@ def _band_times(ab: np.ndarray, x: np.ndarray) -> np.ndarray:
     return y
 
 
-def _extreme_eigenvalues(ab_K: np.ndarray, ab_M: np.ndarray, free: np.ndarray, iterations: int = 40) -> tuple[float, float]:
+def _extreme_eigenvalues(ab_K: np.ndarray, ab_M: np.ndarray, free: np.ndarray, iterations: int = 40, with_mode: bool = False):
     """λ_max and the smallest λ of K q = λ M q outside span(free), by power and inverse iteration.
 
     Both factorizations and all solves are banded, O(n); a LinAlgError means that M (or K + σM)
@@ -359,7 +355,14 @@ def _extreme_eigenvalues(ab_K: np.ndarray, ab_M: np.ndarray, free: np.ndarray, i
         x = deflate(scipy.linalg.cho_solve_banded((chol_S, True), _band_times(ab_M, x), check_finite=False))
         x /= np.linalg.norm(x)
     lam_min = (x @ _band_times(ab_K, x)) / (x @ _band_times(ab_M, x))
-    return float(lam_max), float(lam_min)
+    return (float(lam_max), float(lam_min), x) if with_mode else (float(lam_max), float(lam_min))
+
+
+def _lowest_eigenpair(ab_K: np.ndarray, ab_M: np.ndarray, free: np.ndarray) -> tuple[float, np.ndarray]:
+    """The smallest λ of K q = λ M q outside span(free) and its mode (banded, node order), as in
+    :func:`_extreme_eigenvalues`; LinAlgError where M or K + σM is not positive definite."""
+    _, lam_min, x = _extreme_eigenvalues(ab_K, ab_M, free, with_mode=True)
+    return lam_min, x
 
 
 def conditioning(system: System) -> tuple[float, float]:
@@ -393,6 +396,19 @@ def conditioning(system: System) -> tuple[float, float]:
     return cond_M, (lam_max / lam_min if lam_min > 0 else np.inf)
 
 
+def _node_band(system: System) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """(perm, ab_K, ab_M): the symmetric part of K and M in node order, lower band storage, as
+    :func:`conditioning` takes them; None for a system that is not a banded FE model."""
+    perm = _node_order(system)
+    M = system.M[np.ix_(perm, perm)]
+    K = 0.5 * (system.K + system.K.T)[np.ix_(perm, perm)]
+    band = _BAND + 2 if system.pedestals else _BAND
+    ab_M, ab_K = _lower_band(M, band), _lower_band(K, band)
+    if ab_M is None or ab_K is None:
+        return None
+    return perm, ab_K, ab_M
+
+
 def _warn_if_ill_conditioned(system: System) -> None:
     if not all(np.all(np.isfinite(A)) for A in (system.M, system.K)):
         warnings.warn("the assembled M or K holds inf or nan: every result will be nan", IllConditionedWarning, stacklevel=3)
@@ -416,17 +432,40 @@ def _warn_if_ill_conditioned(system: System) -> None:
             IllConditionedWarning,
             stacklevel=3,
         )
-    elif cond_K > CONDITION_LIMIT:
-        shown = f"about {cond_K:.1e}" if np.isfinite(cond_K) else "beyond 1e16"
-        low, high = (min(f * 2.2e-16 * cond_K, 1.0) for f in (1, 200))  # typical .. worst measured
+    elif not np.isfinite(cond_K):
         warnings.warn(
-            f"ill-conditioned model: its eigenvalues K q = λ M q span {shown} (rigid-body motion aside), so "
-            f"round-off may shift the lowest natural frequencies and critical speeds by a relative {low:.0e} "
-            f"to {high:.0e}. Typical causes: bearings many orders stiffer than the shaft, very short elements "
-            "next to long ones, a very fine mesh, nearly massless nodes.",
+            "ill-conditioned model: K + a tiny shift is not positive definite in floating point, so round-off "
+            "is of the order of the lowest eigenvalues of K q = λ M q: the lowest natural frequencies and critical "
+            f"speeds may be wrong altogether. {_CAUSES}",
             IllConditionedWarning,
             stacklevel=3,
         )
+    else:
+        from .accuracy import SAFETY_FACTOR, lowest_mode_accuracy
+
+        accuracy = lowest_mode_accuracy(system)
+        if accuracy is not None and accuracy.bound > ACCURACY_LIMIT:
+            shown = f"by up to a relative {accuracy.bound:.1e}" if accuracy.bound < 1.0 else "by 100 % or more"
+            warnings.warn(
+                f"ill-conditioned model: round-off may move the lowest natural frequency ({accuracy.natural_frequency:.4g} "
+                f"rad/s at Ω = 0) {shown}: a bound, {SAFETY_FACTOR:g} × the first-order estimates "
+                f"({_bound_parts(accuracy)}); measured errors are smaller, typically by 1e-3 to 1e-5. {_CAUSES}",
+                IllConditionedWarning,
+                stacklevel=3,
+            )
+
+
+_CAUSES = (
+    "Typical causes: very short or very stiff elements next to long ones, bearings many orders stiffer "
+    "than the shaft, a very fine mesh, nearly massless nodes."
+)
+
+
+def _bound_parts(accuracy) -> str:
+    parts = [f"{accuracy.componentwise:.1e} from round-off in the entries of K and M"]
+    if accuracy.state_space is not None:
+        parts.append(f"{accuracy.state_space:.1e} from the dense state-space eigensolver of the whirl speeds")
+    return ", ".join(parts)
 
 
 def _polar(rotor: Rotor) -> list[float]:

@@ -12,8 +12,14 @@ References, by test:
   (its two nodes merge), the difference falling as l;
 - near-zero damping: the results of zero damping;
 - extreme rotors in general: the eigenvalues of the very same double-precision matrices
-  computed in 50 digits (mpmath). Where rotorsim's lowest frequencies are off by more than
-  1e-3, assemble() must have raised an IllConditionedWarning (never silent garbage).
+  computed in 50 digits (mpmath). The bound of rotorsim.accuracy (the number the
+  IllConditionedWarning states) must hold for the lowest natural frequency (dense whirl) and
+  the lowest critical speed (Eq. 41); assemble() warns exactly when it exceeds ACCURACY_LIMIT,
+  so the three lowest frequencies are never off by more than 1e-3 without a warning;
+- Jeffcott rotors on stiff bearings (1e12 .. 1e17 N/m, steel shafts and the near-massless
+  shaft of tests/conftest.py) against the same 50-digit eigenvalues: accurate to 1e-6 and
+  not warned about, where the eigenvalue spread κ = λ_max/λ_min (the earlier measure) called
+  for a warning.
 
 Example counts: tests/hardening/counts.py (docs/reliability.md).
 """
@@ -33,13 +39,14 @@ import scipy.linalg
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from rotorsim.accuracy import lowest_mode_accuracy
 from rotorsim.analysis.critical import critical_speeds
 from rotorsim.analysis.modal import state_eigenvalues, whirl
 from rotorsim.analysis.stability import growth_rate
-from rotorsim.assembly import IllConditionedWarning, assemble, conditioning, rigid_body_modes
+from rotorsim.assembly import ACCURACY_LIMIT, IllConditionedWarning, assemble, conditioning, rigid_body_modes
 from rotorsim.model import Bearing, Disk, Material, ModelError, ModelOptions, Rotor, ShaftElement, rectangular_shear_factor
 
-from .conftest import RPM, SCENARIOS
+from .conftest import RPM, SCENARIOS, jeffcott
 from .hardening import counts
 
 STEEL = Material("steel", 2.078e11, 7806.0, 0.3)
@@ -234,17 +241,18 @@ def test_stiff_bearings_converge_to_pinned_supports(k):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         system = assemble(rotor)
-    # The eigenvalue spread is 7.4e5 at 1e12 N/m and grows as k: 1e18 N/m is past the warning limit.
-    assert [str(w.message)[:22] for w in caught] == (["ill-conditioned model:"] if k > 1e17 else [])
+    # The bound on the lowest frequency's round-off grows about as √k (4e-10 at 1e12 N/m, 1.5e-6
+    # at 1e18 N/m): below the warning limit throughout, where the spread κ (7.4e5 at 1e12, 7e11 at
+    # 1e18) passed the earlier limit 1e10 at 1e18 N/m.
+    bound = lowest_mode_accuracy(system).bound
+    assert bound < ACCURACY_LIMIT and not caught
     natural, crit_ref = pinned_reference(rotor)
     undamped = dataclasses.replace(system, C=np.zeros_like(system.C), D=np.zeros_like(system.D))
     w = whirl(undamped, 0.0).whirl_speeds
     crit = critical_speeds(system)
     tol = max(3e8 / k, 2e-7)  # the bearings' own flexibility, 1.6e-4 at 1e12 N/m, falls as 1/k
-    if caught:  # then round-off may take over, within the bound the warning states
-        tol = 200 * 2.2e-16 * conditioning(system)[1]
-    assert np.abs(w[:6] / natural[:6] - 1).max() <= tol
-    assert np.abs(crit[:6] / crit_ref[:6] - 1).max() <= tol
+    assert np.abs(w[:6] / natural[:6] - 1).max() <= tol + bound
+    assert np.abs(crit[:6] / crit_ref[:6] - 1).max() <= tol + bound
     damped = whirl(system, 20000 / RPM)
     assert np.all(np.isfinite(damped.eigenvalues)) and np.all(np.isfinite(damped.log_decrements))
 
@@ -281,14 +289,17 @@ def test_near_zero_damping_gives_the_undamped_results(c):
 
 
 def ill_conditioned_rotor(k=1e16):
-    """A 2 mm shaft with a 0.1 mm element, on bearings of 1e16 N/m: condition estimate 3e15."""
+    """A 2 mm shaft with a 0.1 mm element, on bearings of 1e16 N/m: the lowest frequency is off by
+    7e-4 (against 50 digits), the bound says up to 1 (capped)."""
     els = tuple(ShaftElement.round(length, 0.002, STEEL) for length in (1.0, 1e-4, 1.0))
     return Rotor(els, (Disk(2, 1.0, 0.01, 0.005, 0.005),), (Bearing.isotropic(1, k), Bearing.isotropic(4, k)))
 
 
 def test_ill_conditioned_rotor_warns_and_stays_finite():
-    with pytest.warns(IllConditionedWarning, match=r"ill-conditioned model: its eigenvalues K q = λ M q span about"):
+    with pytest.warns(IllConditionedWarning, match=r"ill-conditioned model: round-off may move the lowest natural frequency"):
         system = assemble(ill_conditioned_rotor())
+    exact = exact_plane_frequencies(system, 1)
+    assert abs(whirl(system, 0.0).whirl_speeds[0] / exact[0] - 1) > 1e-4  # a warning that was due
     assert np.all(np.isfinite(whirl(system, 1000.0).eigenvalues))
     assert np.all(np.isfinite(critical_speeds(system)))
 
@@ -307,11 +318,15 @@ def test_nan_from_the_library_api_is_not_silent():
 
 
 def test_cli_prints_the_warning_and_still_answers(tmp_path):
+    """The uniform shaft of Table 1 thinned to 2 mm, a 0.1 mm element appended, on bearings of
+    1e16 N/m (a scenario like ill_conditioned_rotor()): the bound passes the limit."""
     text = (SCENARIOS / "jei_lee_uniform_shaft.toml").read_text()
-    text = (
-        text.replace("k = 0.2089e8", "k = 1e18").replace("k = 0.4178e8", "k = 1e18").replace("Iy = 0.8482e-5", "Iy = 0.8482e-9")
-    )
-    text = text.replace("Iz = 0.1188e-4", "Iz = 0.1188e-8")
+    area, inertia = math.pi * 0.002**2, math.pi * 0.002**4 / 4
+    text = text.replace("k = 0.2089e8", "k = 1e16").replace("k = 0.4178e8", "k = 1e16")
+    text = text.replace("area = 0.01131", f"area = {area!r}").replace("Iy = 0.8482e-5", f"Iy = {inertia!r}")
+    text = text.replace("Iz = 0.1188e-4", f"Iz = {inertia!r}").replace("count = 5\nlength = 0.3", "count = 2\nlength = 0.5")
+    short = f'[[elements]]\nlength = 1e-4\nmaterial = "steel"\narea = {area!r}\nIy = {inertia!r}\nIz = {inertia!r}\n\n'
+    text = text.replace("[[bearings]]\nnode = 1", short + "[[bearings]]\nnode = 1", 1).replace("node = 6", "node = 4")
     path = tmp_path / "stiff.toml"
     path.write_text(text)
     proc = subprocess.run(
@@ -324,8 +339,10 @@ def test_cli_prints_the_warning_and_still_answers(tmp_path):
 
 def test_conditioning_of_the_paper_rotors_is_modest():
     """Regression pin of our own estimates (not a reference): far below the warning limit."""
-    cond_M, cond_K = conditioning(assemble(general_rotor()))
+    system = assemble(general_rotor())
+    cond_M, cond_K = conditioning(system)
     assert 1e4 < cond_M < 1e5 and 1e5 < cond_K < 1e6  # 2.2e4 and 2.9e5
+    assert 1e-12 < lowest_mode_accuracy(system).bound < 1e-9  # 2.6e-10
 
 
 # -- extreme rotors against 50-digit eigenvalues ----------------------------------------------------
@@ -364,6 +381,16 @@ def extreme_rotors(draw):
     return Rotor(els, disks, supports, ModelOptions(shear=draw(st.booleans())))
 
 
+def exact_lowest_critical_speed(system) -> float:
+    """The lowest root of Eq. (41), (K − Ω²N) q = 0, of the same double matrices in 50 digits."""
+    mpmath = pytest.importorskip("mpmath")
+    with mpmath.workdps(50):
+        L_inv = mpmath.cholesky(mpmath.matrix(system.K.tolist())) ** -1
+        B = L_inv * mpmath.matrix(system.N.tolist()) * L_inv.T
+        nu = max(float(x) for x in mpmath.eigsy((B + B.T) / 2, eigvals_only=True))  # ν = 1/Ω²
+    return 1.0 / math.sqrt(nu)
+
+
 def check_accurate_or_warned(rotor: Rotor) -> None:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -372,8 +399,15 @@ def check_accurate_or_warned(rotor: Rotor) -> None:
     w = whirl(system, 0.0).whirl_speeds
     assert np.all(np.isfinite(w)), "nan whirl speeds"
     exact = exact_plane_frequencies(system, 3)
-    error = np.abs(w[0:6:2] / exact - 1).max()  # each frequency twice: the XY and XZ planes
-    assert error <= 1e-3 or warned, f"lowest frequencies off by {error:.2e} without a warning (estimates {conditioning(system)})"
+    error = np.abs(w[0:6:2] / exact - 1)  # each frequency twice: the XY and XZ planes
+    accuracy = lowest_mode_accuracy(system)
+    # The calibration: the stated bound holds for the lowest frequency (dense whirl) and the lowest
+    # critical speed (dense Eq. 41), and the warning is given exactly when the bound passes the limit.
+    assert error[0] <= accuracy.bound, f"lowest frequency off by {error[0]:.2e}, bound {accuracy}"
+    crit_error = abs(critical_speeds(system)[0] / exact_lowest_critical_speed(system) - 1)
+    assert crit_error <= accuracy.bound, f"lowest critical speed off by {crit_error:.2e}, bound {accuracy}"
+    assert warned == (accuracy.bound > ACCURACY_LIMIT)
+    assert error.max() <= 1e-3 or warned, f"lowest frequencies off by {error.max():.2e} without a warning ({accuracy})"
 
 
 @fuzz_settings("test_extreme_rotors_are_accurate_or_warned")
@@ -387,3 +421,34 @@ def test_extreme_rotors_are_accurate_or_warned(rotor):
 @given(extreme_rotors())
 def test_extreme_rotors_are_accurate_or_warned_slow(rotor):
     check_accurate_or_warned(rotor)
+
+
+def steel_jeffcott(n_elements: int, k: float) -> Rotor:
+    """A 1 m steel shaft of radius 10 mm in ``n_elements``, a 10 kg disk at mid-span, bearings k at the ends."""
+    els = tuple(ShaftElement.round(1.0 / n_elements, 0.01, STEEL) for _ in range(n_elements))
+    disk = Disk(n_elements // 2 + 1, 10.0, 0.02, 0.01, 0.01)
+    return Rotor(els, (disk,), (Bearing.isotropic(1, k), Bearing.isotropic(n_elements + 1, k)))
+
+
+@pytest.mark.parametrize("k", [1e12, 1e14, 1e15, 1e16, 1e17])
+@pytest.mark.parametrize("n_elements", [2, 8])
+def test_jeffcott_on_stiff_bearings_is_accurate_and_not_warned(n_elements, k):
+    """Textbook Jeffcott rotors (issue #16): off by less than 1e-6 against 50 digits, and quiet,
+    where the spread κ (up to 6e14) made the earlier measure predict errors up to 0.1."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", IllConditionedWarning)
+        system = assemble(steel_jeffcott(n_elements, k))
+    exact = exact_plane_frequencies(system, 3)
+    assert np.abs(whirl(system, 0.0).whirl_speeds[0:6:2] / exact - 1).max() < 1e-6
+    assert abs(critical_speeds(system)[0] / exact_lowest_critical_speed(system) - 1) < 1e-6
+
+
+@pytest.mark.parametrize("bearing_k", [1e9, 1e11, 1e13])
+def test_near_massless_jeffcott_is_accurate_and_not_warned(bearing_k):
+    """The near-massless Jeffcott shaft of the closed-form tests (tests/conftest.py): no warning
+    (κ = 7e10 .. 7e14 warned before), and accurate to 1e-6 against 50 digits."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", IllConditionedWarning)
+        system, _ = jeffcott(4e5, 6e5, bearing_k=bearing_k)
+    exact = exact_plane_frequencies(system, 1)
+    assert abs(whirl(system, 0.0).whirl_speeds[0] / exact[0] - 1) < 1e-6

@@ -42,7 +42,9 @@ from rotorsim.model import Bearing, Disk, Material, ModelOptions, Rotor, ShaftEl
 
 MASS, LENGTH, YOUNG, END_BEARING = 10.0, 0.6, 2e9, 1e11
 
-pytestmark = pytest.mark.filterwarnings("ignore::rotorsim.assembly.IllConditionedWarning")
+# The near-massless shaft on 1e11 N/m bearings has an eigenvalue spread of 7e12, which warned
+# before issue #16; its round-off bound (rotorsim.accuracy) is 7e-6, far below the limit: no warning.
+pytestmark = pytest.mark.filterwarnings("error::rotorsim.assembly.IllConditionedWarning")
 
 
 def jeffcott_on_support(k_r, d_r, k_b, d_b, c=0.0):

@@ -120,6 +120,7 @@ def test_response_sweep_sparse_matches_dense(general_fine, monkeypatch):
     dense = response_sweep(general_fine, speeds)
     monkeypatch.setattr(_sparse, "SPARSE_MIN_DOF", 0)
     sparse = response_sweep(general_fine, speeds)
+
     def close(b, a, name):
         np.testing.assert_allclose(b, a, rtol=0, atol=1e-9 * np.max(np.abs(a)) if np.any(a) else 0.0, err_msg=name)
 

@@ -167,12 +167,13 @@ def test_damper_log_decrement_one_dof_closed_form():
 
 def test_rigid_supports_keep_the_conditioning(uniform_scenario, general_scenario):
     """The documented bound: replacing the paper rotors' bearings by rigid supports grows the eigenvalue
-    spread of K q = λ M q by at most RIGID_STIFFNESS_FACTOR (measured: ×30 and ×11), far from the
-    warning limit, and assembles without an IllConditionedWarning."""
+    spread of K q = λ M q by at most RIGID_STIFFNESS_FACTOR (measured: ×30 and ×11), keeps the round-off
+    bound on the lowest frequency far below the warning limit, and assembles without an IllConditionedWarning."""
     import dataclasses
     import warnings
 
-    from rotorsim.assembly import CONDITION_LIMIT, conditioning
+    from rotorsim.accuracy import lowest_mode_accuracy
+    from rotorsim.assembly import ACCURACY_LIMIT, conditioning
 
     for scenario in (uniform_scenario, general_scenario):
         rotor = scenario.rotor
@@ -181,9 +182,11 @@ def test_rigid_supports_keep_the_conditioning(uniform_scenario, general_scenario
         )
         with warnings.catch_warnings():
             warnings.simplefilter("error")
-            spread = conditioning(assemble(rigid))[1]
+            system = assemble(rigid)
+        spread = conditioning(system)[1]
         before = conditioning(assemble(rotor))[1]
-        assert before < spread <= RIGID_STIFFNESS_FACTOR * before and spread < 1e-3 * CONDITION_LIMIT
+        assert before < spread <= RIGID_STIFFNESS_FACTOR * before
+        assert lowest_mode_accuracy(system).bound < 1e-4 * ACCURACY_LIMIT
 
 
 def test_simulate_jeffcott_with_damper_and_rigid_supports_reaches_the_closed_form_orbit():

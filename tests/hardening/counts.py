@@ -33,7 +33,11 @@ ROTORS: dict[str, tuple[str, int, int]] = {
 #: Faults injected into runs and into their log files.
 FAULTS: dict[str, tuple[str, int, int]] = {
     "test_interrupt_at_any_line_of_the_writer": ("KeyboardInterrupt at a random line of RunRecorder, mcap or safeio", 100, 0),
-    "test_interrupt_at_any_line_of_the_writer_slow": ("KeyboardInterrupt at a random line of RunRecorder, mcap or safeio", 0, 2000),
+    "test_interrupt_at_any_line_of_the_writer_slow": (
+        "KeyboardInterrupt at a random line of RunRecorder, mcap or safeio",
+        0,
+        2000,
+    ),
     "test_damaged_log_is_read_or_refused_cleanly": ("cut and byte-flipped CLI logs through read_run", 200, 0),
     "test_damaged_log_is_read_or_refused_cleanly_slow": ("cut and byte-flipped CLI logs through read_run", 0, 3000),
     "test_random_interrupts": ("SIGINT, SIGTERM or SIGKILL at a random moment of simulate --out, replay --csv, fmu", 32, 0),
