@@ -33,9 +33,11 @@ import scipy.linalg
 
 #: Unit round-off of double precision (the ε of the bounds).
 EPS = float(np.finfo(float).eps)
-#: Factor on the sum of the first-order bounds that covers the solvers' constants, measured
-#: against 50-digit eigenvalues (docs/reliability.md, "The ill-conditioning warning").
-SAFETY_FACTOR = 50.0
+#: Factor on the sum of the first-order bounds that covers the solvers' constants: the actual
+#: errors measured against 50-digit eigenvalues reach 81 times the first-order sum (dense whirl,
+#: 1548 rotors; 15 for the critical speeds; 47 for the sparse paths on five 244-DOF models), see
+#: :data:`rotorsim.assembly.ACCURACY_LIMIT` and docs/reliability.md.
+SAFETY_FACTOR = 100.0
 #: The state-space part is computed densely (O(n³)) only below this many DOFs: the size under
 #: which the analyses' default paths are the dense ones (rotorsim.analysis._sparse.SPARSE_MIN_DOF),
 #: whose own cost it stays below.  Larger models take the sparse paths, which the componentwise

@@ -241,7 +241,7 @@ def test_stiff_bearings_converge_to_pinned_supports(k):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         system = assemble(rotor)
-    # The bound on the lowest frequency's round-off grows about as √k (4e-10 at 1e12 N/m, 1.5e-6
+    # The bound on the lowest frequency's round-off grows about as √k (8e-10 at 1e12 N/m, 3e-6
     # at 1e18 N/m): below the warning limit throughout, where the spread κ (7.4e5 at 1e12, 7e11 at
     # 1e18) passed the earlier limit 1e10 at 1e18 N/m.
     bound = lowest_mode_accuracy(system).bound
@@ -342,7 +342,7 @@ def test_conditioning_of_the_paper_rotors_is_modest():
     system = assemble(general_rotor())
     cond_M, cond_K = conditioning(system)
     assert 1e4 < cond_M < 1e5 and 1e5 < cond_K < 1e6  # 2.2e4 and 2.9e5
-    assert 1e-12 < lowest_mode_accuracy(system).bound < 1e-9  # 2.6e-10
+    assert 1e-12 < lowest_mode_accuracy(system).bound < 1e-9  # 5.2e-10
 
 
 # -- extreme rotors against 50-digit eigenvalues ----------------------------------------------------

@@ -43,7 +43,7 @@ from rotorsim.model import Bearing, Disk, Material, ModelOptions, Rotor, ShaftEl
 MASS, LENGTH, YOUNG, END_BEARING = 10.0, 0.6, 2e9, 1e11
 
 # The near-massless shaft on 1e11 N/m bearings has an eigenvalue spread of 7e12, which warned
-# before issue #16; its round-off bound (rotorsim.accuracy) is 7e-6, far below the limit: no warning.
+# before issue #16; its round-off bound (rotorsim.accuracy) is 1.4e-5, far below the limit 1e-3: no warning.
 pytestmark = pytest.mark.filterwarnings("error::rotorsim.assembly.IllConditionedWarning")
 
 

@@ -175,7 +175,8 @@ def rigid_stiffness(elements: tuple[ShaftElement, ...], node: int, options: Mode
     frequencies by a relative ~1e-3 (ℓ/L)³ for elements of length ℓ on a span L (1.6e-5 for a
     Jeffcott shaft of four elements, ~1e-7 with twenty: tests/test_support_elements.py), while
     the eigenvalue spread of K q = λ M q grows by at most the same factor (the paper's rotors:
-    ×30 and ×11, far below :data:`rotorsim.assembly.CONDITION_LIMIT`), where a "very large"
+    ×30 and ×11) and the round-off bound on the lowest frequency stays far below
+    :data:`rotorsim.assembly.ACCURACY_LIMIT` (2.5e-9 and 8.2e-10), where a "very large"
     number such as 1e20 N/m would add ten decades.
     """
     if not 1 <= node <= len(elements) + 1:
