@@ -401,12 +401,17 @@ def check_accurate_or_warned(rotor: Rotor) -> None:
     exact = exact_plane_frequencies(system, 3)
     error = np.abs(w[0:6:2] / exact - 1)  # each frequency twice: the XY and XZ planes
     accuracy = lowest_mode_accuracy(system)
+    if accuracy is None:  # K + a tiny shift not positive definite in floating point: warned, no bound
+        assert warned
+        return
     # The calibration: the stated bound holds for the lowest frequency (dense whirl) and the lowest
     # critical speed (dense Eq. 41), and the warning is given exactly when the bound passes the limit.
     assert error[0] <= accuracy.bound, f"lowest frequency off by {error[0]:.2e}, bound {accuracy}"
     crit_error = abs(critical_speeds(system)[0] / exact_lowest_critical_speed(system) - 1)
     assert crit_error <= accuracy.bound, f"lowest critical speed off by {crit_error:.2e}, bound {accuracy}"
-    assert warned == (accuracy.bound > ACCURACY_LIMIT)
+    stated = any("round-off may move the lowest natural frequency" in str(w.message) for w in caught)
+    singular_M = any("mass matrix M is singular" in str(w.message) for w in caught)  # said instead
+    assert stated == (accuracy.bound > ACCURACY_LIMIT) or singular_M
     assert error.max() <= 1e-3 or warned, f"lowest frequencies off by {error.max():.2e} without a warning ({accuracy})"
 
 
