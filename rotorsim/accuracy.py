@@ -17,8 +17,8 @@ the round-off enters, so the estimate adds the two ways rotorsim incurs it:
   :data:`STATE_SPACE_MAX_DOF` DOFs only.
 
 Neither is the spread κ = λ_max/λ_min, which bounds what a solver backward stable only normwise
-on K q = λ M q would incur (ε κ), and overstates rotorsim's errors by up to 1e7 on Jeffcott
-rotors with stiff bearings.  :data:`SAFETY_FACTOR` times their sum is the bound that
+on K q = λ M q would incur (ε κ), and overstates rotorsim's errors by 1e7 .. 1e8 (medians)
+on Jeffcott rotors with stiff bearings.  :data:`SAFETY_FACTOR` times their sum is the bound that
 :func:`rotorsim.assembly.assemble` warns about; its calibration against the eigenvalues of the
 same matrices in 50 digits is in docs/reliability.md and tests/test_hardening_numerics.py.
 """
