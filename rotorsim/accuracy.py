@@ -70,16 +70,23 @@ class LowestModeAccuracy:
         return float(min(SAFETY_FACTOR * (self.componentwise + (self.state_space or 0.0)), 1.0))
 
 
+def band_times(ab: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """A x for a symmetric A in LAPACK lower band storage ``ab``."""
+    y = ab[0] * x
+    for i in range(1, ab.shape[0]):
+        y[i:] += ab[i, :-i] * x[:-i]
+        y[:-i] += ab[i, :-i] * x[i:]
+    return y
+
+
 def componentwise_bound(ab_K: np.ndarray, ab_M: np.ndarray, x: np.ndarray, lam: float) -> float:
     """First-order bound on |δω/ω| for |δK| ≤ ε|K|, |δM| ≤ ε|M|: ε (|x|ᵀ|K||x| + λ|x|ᵀ|M||x|) / (2λ xᵀMx).
 
     ``ab_K``, ``ab_M``: the symmetric matrices in LAPACK lower band storage; ``x`` the mode, λ its eigenvalue.
     """
-    from .assembly import _band_times
-
     ax = np.abs(x)
-    spread = float(ax @ _band_times(np.abs(ab_K), ax)) + lam * float(ax @ _band_times(np.abs(ab_M), ax))
-    return EPS * spread / (2.0 * lam * float(x @ _band_times(ab_M, x)))
+    spread = float(ax @ band_times(np.abs(ab_K), ax)) + lam * float(ax @ band_times(np.abs(ab_M), ax))
+    return EPS * spread / (2.0 * lam * float(x @ band_times(ab_M, x)))
 
 
 def state_space_bound(K: np.ndarray, M: np.ndarray, ab_M: np.ndarray, x: np.ndarray, lam: float) -> tuple[float, float]:
@@ -112,38 +119,3 @@ def state_space_bound(K: np.ndarray, M: np.ndarray, ab_M: np.ndarray, x: np.ndar
     if overlap == 0.0:
         return float(solve), math.inf
     return float(solve), EPS * float(np.linalg.norm(B) * np.linalg.norm(hb) * np.linalg.norm(yb)) / overlap
-
-
-def lowest_mode_accuracy(system) -> LowestModeAccuracy | None:
-    """Bounds on the round-off error of the lowest natural frequency of an assembled system.
-
-    The lowest mode comes from the inverse iteration of :func:`rotorsim.assembly.conditioning`
-    on the banded matrices (O(n)); the componentwise bound is O(n) on them; the state-space
-    bound is dense and computed below :data:`STATE_SPACE_MAX_DOF` DOFs only.  None where there
-    is no estimate (a reduced system, or M or K + a tiny shift not positive definite in floating
-    point, which the caller reports).
-
-    Notes
-    -----
-    What each bound covers, and its calibration, are in the module docstring and
-    docs/reliability.md.  Higher modes have smaller relative errors as a rule (their λ is
-    larger against the same round-off), which the calibration checks on the three lowest.
-    """
-    from .assembly import _lowest_eigenpair, _node_band, free_rigid_body_modes
-
-    banded = _node_band(system)
-    if banded is None:
-        return None
-    perm, ab_K, ab_M = banded
-    try:
-        lam, x_perm = _lowest_eigenpair(ab_K, ab_M, free_rigid_body_modes(system)[perm])
-    except np.linalg.LinAlgError:
-        return None
-    if not lam > 0:
-        return None
-    comp = componentwise_bound(ab_K, ab_M, x_perm, lam)
-    state = None
-    if system.ndof < STATE_SPACE_MAX_DOF:
-        K, M = (np.asarray(A)[np.ix_(perm, perm)] for A in (system.K, system.M))
-        state = sum(state_space_bound(K, M, ab_M, x_perm, lam))
-    return LowestModeAccuracy(math.sqrt(lam), float(comp), None if state is None else float(state))

@@ -9,19 +9,28 @@ q_z likewise, so that the plane-wise split {q_y, q_z} and the frame rotation of
 
 from __future__ import annotations
 
+import math
 import warnings
 
 import numpy as np
 import scipy.linalg
 import scipy.sparse
 
+from .accuracy import (
+    SAFETY_FACTOR,
+    STATE_SPACE_MAX_DOF,
+    LowestModeAccuracy,
+    band_times,
+    componentwise_bound,
+    state_space_bound,
+)
 from .elements.bearing import bearing_blocks, with_bearings_at  # noqa: F401  (with_bearings_at: re-exported)
 from .elements.disk import disk_mass_load, disk_matrices, disk_unbalance
 from .elements.shaft import deflection, shaft_matrices
 from .model import Bearing, ModelError, Rotor
 from .system import System
 
-#: Bound (:func:`rotorsim.accuracy.lowest_mode_accuracy`) on the relative round-off error of the
+#: Bound (:func:`lowest_mode_accuracy`) on the relative round-off error of the
 #: lowest natural frequency beyond which :func:`assemble` warns. Calibrated on 1548 rotors (1500
 #: random extreme ones: lengths 0.1 mm .. 1 m, radii 2 mm .. 0.1 m, bearings 1e6 .. 1e17 N/m;
 #: 48 Jeffcott rotors on 1e6 .. 1e17 N/m) against the eigenvalues of the same matrices in 50
@@ -311,14 +320,6 @@ def _lower_band(A, band: int = _BAND) -> np.ndarray | None:
     return ab
 
 
-def _band_times(ab: np.ndarray, x: np.ndarray) -> np.ndarray:
-    y = ab[0] * x
-    for i in range(1, ab.shape[0]):
-        y[i:] += ab[i, :-i] * x[:-i]
-        y[:-i] += ab[i, :-i] * x[i:]
-    return y
-
-
 def _extreme_eigenvalues(ab_K: np.ndarray, ab_M: np.ndarray, free: np.ndarray, iterations: int = 40, with_mode: bool = False):
     """λ_max and the smallest λ of K q = λ M q outside span(free), by power and inverse iteration.
 
@@ -329,14 +330,14 @@ def _extreme_eigenvalues(ab_K: np.ndarray, ab_M: np.ndarray, free: np.ndarray, i
     chol_M = scipy.linalg.cholesky_banded(ab_M, lower=True, check_finite=False)
     x = np.random.default_rng(0).standard_normal(n)
     for _ in range(iterations):
-        x = scipy.linalg.cho_solve_banded((chol_M, True), _band_times(ab_K, x), check_finite=False)
+        x = scipy.linalg.cho_solve_banded((chol_M, True), band_times(ab_K, x), check_finite=False)
         x /= np.linalg.norm(x)
-    lam_max = (x @ _band_times(ab_K, x)) / (x @ _band_times(ab_M, x))
+    lam_max = (x @ band_times(ab_K, x)) / (x @ band_times(ab_M, x))
     # Inverse iteration with a tiny shift (K alone is singular on a rotor without bearings),
     # kept M-orthogonal to the free rigid-body motions, whose λ = 0 is not ill-conditioning.
     shift = 1e-13 * abs(lam_max)
     chol_S = scipy.linalg.cholesky_banded(ab_K + shift * ab_M, lower=True, check_finite=False)
-    MP = np.column_stack([_band_times(ab_M, f) for f in free.T]) if free.size else np.zeros((n, 0))
+    MP = np.column_stack([band_times(ab_M, f) for f in free.T]) if free.size else np.zeros((n, 0))
     G_inv = np.linalg.pinv(free.T @ MP) if free.size else None
 
     def deflate(v):
@@ -344,9 +345,9 @@ def _extreme_eigenvalues(ab_K: np.ndarray, ab_M: np.ndarray, free: np.ndarray, i
 
     x = deflate(np.random.default_rng(1).standard_normal(n))
     for _ in range(iterations):
-        x = deflate(scipy.linalg.cho_solve_banded((chol_S, True), _band_times(ab_M, x), check_finite=False))
+        x = deflate(scipy.linalg.cho_solve_banded((chol_S, True), band_times(ab_M, x), check_finite=False))
         x /= np.linalg.norm(x)
-    lam_min = (x @ _band_times(ab_K, x)) / (x @ _band_times(ab_M, x))
+    lam_min = (x @ band_times(ab_K, x)) / (x @ band_times(ab_M, x))
     return (float(lam_max), float(lam_min), x) if with_mode else (float(lam_max), float(lam_min))
 
 
@@ -393,13 +394,47 @@ def _node_band(system: System) -> tuple[np.ndarray, np.ndarray, np.ndarray] | No
     """(perm, ab_K, ab_M): the symmetric part of K and M in node order, lower band storage, as
     :func:`conditioning` takes them; None for a system that is not a banded FE model."""
     perm = _node_order(system)
-    M = system.M[np.ix_(perm, perm)]
-    K = 0.5 * (system.K + system.K.T)[np.ix_(perm, perm)]
+    S = system.sparse  # never the dense arrays: a large model's would not fit
+    M = S.M[perm][:, perm]
+    K = (0.5 * (S.K + S.K.T)).tocsr()[perm][:, perm]
     band = _BAND + 2 if system.pedestals else _BAND
     ab_M, ab_K = _lower_band(M, band), _lower_band(K, band)
     if ab_M is None or ab_K is None:
         return None
     return perm, ab_K, ab_M
+
+
+def lowest_mode_accuracy(system: System) -> LowestModeAccuracy | None:
+    """Bounds on the round-off error of the lowest natural frequency of an assembled system.
+
+    The lowest mode comes from the inverse iteration of :func:`conditioning`
+    on the banded matrices (O(n)); the componentwise bound is O(n) on them; the state-space
+    bound (:mod:`rotorsim.accuracy`) is dense and computed below ``STATE_SPACE_MAX_DOF`` DOFs only.  None where there
+    is no estimate (a reduced system, or M or K + a tiny shift not positive definite in floating
+    point, which the caller reports).
+
+    Notes
+    -----
+    What each bound covers, and its calibration, are in :mod:`rotorsim.accuracy` and
+    docs/reliability.md.  Higher modes have smaller relative errors as a rule (their λ is
+    larger against the same round-off), which the calibration checks on the three lowest.
+    """
+    banded = _node_band(system)
+    if banded is None:
+        return None
+    perm, ab_K, ab_M = banded
+    try:
+        lam, x_perm = _lowest_eigenpair(ab_K, ab_M, free_rigid_body_modes(system)[perm])
+    except np.linalg.LinAlgError:
+        return None
+    if not lam > 0:
+        return None
+    comp = componentwise_bound(ab_K, ab_M, x_perm, lam)
+    state = None
+    if system.ndof < STATE_SPACE_MAX_DOF:
+        K, M = (np.asarray(A)[np.ix_(perm, perm)] for A in (system.K, system.M))
+        state = sum(state_space_bound(K, M, ab_M, x_perm, lam))
+    return LowestModeAccuracy(math.sqrt(lam), float(comp), None if state is None else float(state))
 
 
 def _warn_if_ill_conditioned(system: System) -> None:
@@ -432,8 +467,6 @@ def _warn_if_ill_conditioned(system: System) -> None:
             stacklevel=3,
         )
     else:
-        from .accuracy import SAFETY_FACTOR, lowest_mode_accuracy
-
         accuracy = lowest_mode_accuracy(system)
         if accuracy is not None and accuracy.bound > ACCURACY_LIMIT:
             shown = f"by up to a relative {accuracy.bound:.1e}" if accuracy.bound < 1.0 else "by 100 % or more"

@@ -39,11 +39,17 @@ import scipy.linalg
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from rotorsim.accuracy import lowest_mode_accuracy
 from rotorsim.analysis.critical import critical_speeds
 from rotorsim.analysis.modal import state_eigenvalues, whirl
 from rotorsim.analysis.stability import growth_rate
-from rotorsim.assembly import ACCURACY_LIMIT, IllConditionedWarning, assemble, conditioning, rigid_body_modes
+from rotorsim.assembly import (
+    ACCURACY_LIMIT,
+    IllConditionedWarning,
+    assemble,
+    conditioning,
+    lowest_mode_accuracy,
+    rigid_body_modes,
+)
 from rotorsim.model import Bearing, Disk, Material, ModelError, ModelOptions, Rotor, ShaftElement, rectangular_shear_factor
 
 from .conftest import RPM, SCENARIOS, jeffcott

@@ -172,8 +172,7 @@ def test_rigid_supports_keep_the_conditioning(uniform_scenario, general_scenario
     import dataclasses
     import warnings
 
-    from rotorsim.accuracy import lowest_mode_accuracy
-    from rotorsim.assembly import ACCURACY_LIMIT, conditioning
+    from rotorsim.assembly import ACCURACY_LIMIT, conditioning, lowest_mode_accuracy
 
     for scenario in (uniform_scenario, general_scenario):
         rotor = scenario.rotor
