@@ -116,3 +116,35 @@ TABLE3_ANISOTROPIC = (
     Bearing(2, kyy=0.33e8, kzz=0.5e8, cyy=1800.0, czz=2500.0),
     Bearing(7, kyy=0.25e8, kzz=0.4e8, cyy=1800.0, czz=1200.0),
 )
+
+
+class CliRun:
+    """What a command printed and returned, in the shape of ``subprocess.CompletedProcess``."""
+
+    def __init__(self, returncode: int, stdout: str, stderr: str):
+        self.returncode, self.stdout, self.stderr = returncode, stdout, stderr
+
+
+def cli_inprocess(capsys, *argv, cwd=None) -> CliRun:
+    """``rotorsim ARGV`` through :func:`rotorsim.cli.main` in this process (the console entry
+    point's function, the same code as ``python -m rotorsim``), for tests of what a command
+    prints and returns rather than of the process itself (those stay subprocesses: signals,
+    pipes, imports, install).  argparse's exits (``--help``, a bad option) are SystemExit,
+    caught here as the exit status; an exception that ``main`` lets through fails the test,
+    as a traceback of the command would.  ``cwd`` (a folder) runs the command from there."""
+    import os
+
+    from rotorsim.cli import main
+
+    capsys.readouterr()  # what the test printed before belongs to the test
+    here = os.getcwd()
+    if cwd is not None:
+        os.chdir(cwd)
+    try:
+        code = main([str(a) for a in argv])
+    except SystemExit as exc:
+        code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+    finally:
+        os.chdir(here)
+    out = capsys.readouterr()
+    return CliRun(code, out.out, out.err)

@@ -13,8 +13,10 @@ from pathlib import Path
 from rotorsim.mcaplog import read_run
 from rotorsim.orders import order_summary
 
+from .conftest import cli_inprocess
 
-def test_demo(tmp_path):
+
+def test_demo(tmp_path, capsys):
     proc = subprocess.run(
         [sys.executable, "-m", "rotorsim.cli", "demo", "--out", str(tmp_path / "d"), "--json"],
         capture_output=True,
@@ -42,15 +44,17 @@ def test_demo(tmp_path):
     for command in summary["next"]:
         argv = command.split()
         assert argv[0] == "rotorsim" and all(Path(a).parent == out for a in argv if a.endswith((".png", ".csv", ".mcap")))
-    replay = subprocess.run([sys.executable, "-m", "rotorsim", *summary["next"][0].split()[1:]], capture_output=True, text=True)
+    # (in this process: the demo itself ran as a process above; `python -m rotorsim` is pinned by test_cli_usability)
+    replay = cli_inprocess(capsys, *summary["next"][0].split()[1:])
     assert replay.returncode == 0, replay.stderr
     assert (out / "replay.png").read_bytes()[:4] == b"\x89PNG" and (out / "replay-orbit.png").is_file()
 
 
-def test_help_is_complete():
-    """Every subcommand has a help line and its own --help (the CLI contract)."""
-    top = subprocess.run([sys.executable, "-m", "rotorsim.cli", "--help"], capture_output=True, text=True).stdout
+def test_help_is_complete(capsys):
+    """Every subcommand has a help line and its own --help (the CLI contract), through
+    rotorsim.cli.main in this process (argparse's exit 0 is caught as the status)."""
+    top = cli_inprocess(capsys, "--help").stdout
     for cmd in ("whirl", "critical", "campbell", "stability", "response", "simulate", "replay", "demo"):
         assert cmd in top
-        sub = subprocess.run([sys.executable, "-m", "rotorsim.cli", cmd, "--help"], capture_output=True, text=True)
+        sub = cli_inprocess(capsys, cmd, "--help")
         assert sub.returncode == 0 and "usage: rotorsim " + cmd in sub.stdout

@@ -10,7 +10,7 @@ import pytest
 
 from rotorsim.scenario import ScenarioError, load, loads, run_settings
 
-from .conftest import SCENARIOS
+from .conftest import SCENARIOS, cli_inprocess
 
 GOOD = (SCENARIOS / "jei_lee_general_rotor.toml").read_text()
 
@@ -103,6 +103,8 @@ def run_cli(*args, cwd=None):
 
 
 def test_cli_error_is_one_line_without_traceback(tmp_path):
+    """In a subprocess: what the user's terminal shows, the interpreter's traceback included.
+    The other CLI tests below run ``rotorsim.cli.main`` in this process (the same code)."""
     bad = tmp_path / "bad.toml"
     bad.write_text(GOOD.replace("length = 0.26", "length = -1"))
     proc = run_cli("critical", str(bad))
@@ -112,22 +114,22 @@ def test_cli_error_is_one_line_without_traceback(tmp_path):
     assert len(lines) == 1 and "elements[1].length" in lines[0] and str(bad) in lines[0]
 
 
-def test_cli_bad_speeds_argument():
-    proc = run_cli("campbell", str(SCENARIOS / "jei_lee_general_rotor.toml"), "--speeds", "0:100")
+def test_cli_bad_speeds_argument(capsys):
+    proc = cli_inprocess(capsys, "campbell", str(SCENARIOS / "jei_lee_general_rotor.toml"), "--speeds", "0:100")
     assert proc.returncode == 2 and "START:STOP:COUNT" in proc.stderr and "Traceback" not in proc.stderr
 
 
-def test_cli_anisotropic_bearing_is_analysed_and_says_how(tmp_path):
+def test_cli_anisotropic_bearing_is_analysed_and_says_how(tmp_path, capsys):
     text = GOOD.replace("k = 0.33e8      # N/m\nc = 0.18e4      # N s/m", "kyy = 0.33e8\nkzz = 0.5e8\ncyy = 0.18e4\nczz = 0.18e4")
     path = tmp_path / "aniso.toml"
     path.write_text(text)
-    proc = run_cli("whirl", str(path), "--speed", "12000", "--count", "4", "--json")
+    proc = cli_inprocess(capsys, "whirl", str(path), "--speed", "12000", "--count", "4", "--json")
     assert proc.returncode == 0, proc.stderr
     out = json.loads(proc.stdout)
     assert out["method"].startswith("Floquet") and out["convergence"] <= 1e-9 and len(out["whirl_speeds_rpm"]) == 4
 
 
-def test_bearing_table_keys(tmp_path):
+def test_bearing_table_keys(tmp_path, capsys):
     table = "speeds_rpm = [0, 10000, 20000]\nkyy = [0.3e8, 0.33e8, 0.36e8]\nkzz = 0.5e8\ncyy = 0.18e4"
     path = tmp_path / "table.toml"
     path.write_text(GOOD.replace("k = 0.33e8      # N/m\nc = 0.18e4      # N s/m", table, 1))
@@ -144,31 +146,33 @@ def test_bearing_table_keys(tmp_path):
         name = bad.split(" =")[0]
         lines = [line for line in table.splitlines() if not line.startswith(name + " =")] + [bad]
         path.write_text(GOOD.replace("k = 0.33e8      # N/m\nc = 0.18e4      # N s/m", "\n".join(lines), 1))
-        proc = run_cli("critical", str(path))
+        proc = cli_inprocess(capsys, "critical", str(path))
         assert proc.returncode == 2 and key in proc.stderr and problem in proc.stderr, proc.stderr
     path.write_text(GOOD.replace("k = 0.33e8      # N/m\nc = 0.18e4      # N s/m", "k = [0.33e8, 0.4e8]", 1))
-    proc = run_cli("critical", str(path))
+    proc = cli_inprocess(capsys, "critical", str(path))
     assert proc.returncode == 2 and "bearings[1].k" in proc.stderr and "needs speeds_rpm" in proc.stderr
 
 
-def test_cli_contract_json():
+def test_cli_contract_json(capsys):
     scen = str(SCENARIOS / "jei_lee_general_rotor.toml")
-    out = json.loads(run_cli("whirl", scen, "--speed", "20000", "--json").stdout)
+    out = json.loads(cli_inprocess(capsys, "whirl", scen, "--speed", "20000", "--json").stdout)
     assert set(out) >= {"speed_rpm", "frame", "whirl_speeds_rpm", "log_decrements"}
     assert out["whirl_speeds_rpm"] == sorted(out["whirl_speeds_rpm"]) and min(out["whirl_speeds_rpm"]) > 0
     assert abs(out["whirl_speeds_rpm"][0] - 3113.55) < 0.5
-    st = json.loads(run_cli("whirl", scen, "--speed", "20000", "--frame", "stationary", "--json").stdout)
+    st = json.loads(cli_inprocess(capsys, "whirl", scen, "--speed", "20000", "--frame", "stationary", "--json").stdout)
     assert st["frame"] == "stationary" and st["whirl_speeds_rpm"] == sorted(st["whirl_speeds_rpm"])
-    crit = json.loads(run_cli("critical", scen, "--json").stdout)["critical_speeds_rpm"]
+    crit = json.loads(cli_inprocess(capsys, "critical", scen, "--json").stdout)["critical_speeds_rpm"]
     assert abs(crit[0] - 2555.86) < 0.5 and crit == sorted(crit)
-    camp = json.loads(run_cli("campbell", scen, "--speeds", "0:20000:5", "--json").stdout)
+    camp = json.loads(cli_inprocess(capsys, "campbell", scen, "--speeds", "0:20000:5", "--json").stdout)
     assert len(camp["speed_rpm"]) == 5 and len(camp["whirl_speeds_rpm"]) == 5
     stab = json.loads(
-        run_cli("stability", str(SCENARIOS / "jei_lee_uniform_shaft.toml"), "--speeds", "4000:5000:11", "--json").stdout
+        cli_inprocess(
+            capsys, "stability", str(SCENARIOS / "jei_lee_uniform_shaft.toml"), "--speeds", "4000:5000:11", "--json"
+        ).stdout
     )
     ((lo, hi),) = stab["unstable_regions_rpm"]
     assert abs(lo - 4368.09) < 0.1 and abs(hi - 4723.59) < 0.1
-    resp = json.loads(run_cli("response", scen, "--speeds", "1000:3000:3", "--json").stdout)
+    resp = json.loads(cli_inprocess(capsys, "response", scen, "--speeds", "1000:3000:3", "--json").stdout)
     assert len(resp["unbalance_amplitude_m"]) == 3 and resp["nodes"] == list(range(1, 9))
 
 
