@@ -38,6 +38,35 @@ def general_system(general_scenario):
     return assemble(general_scenario.rotor)
 
 
+@pytest.fixture(scope="session")
+def shared_fmu(tmp_path_factory):
+    """``shared_fmu(kind)``: the pythonfmu FMU of ``kind``, built once per session by the CLI
+    (tests/fmu_hosts/common.build, a subprocess, as users build it) and shared by the FMU tests
+    that only read it (importers unzip it elsewhere):
+
+    * "torque": ``Rotor.fmu`` of fmu/scenarios/general_rotor_runup.toml (its [fmu].drive, torque);
+    * "kinematic": ``Kinematic.fmu``, the same scenario with ``--drive kinematic``;
+    * "drive": ``Drive.fmu``, the ``--drive-example`` PI drive.
+
+    A test about building itself (names, errors, a fresh build) builds its own.
+    """
+    from tests.fmu_hosts.common import build
+
+    built: dict[str, Path] = {}
+    recipes = {
+        "torque": dict(name="Rotor.fmu"),
+        "kinematic": dict(name="Kinematic.fmu", drive="kinematic"),
+        "drive": dict(name="Drive.fmu", drive_example=True),
+    }
+
+    def get(kind: str) -> Path:
+        if kind not in built:
+            built[kind] = build(tmp_path_factory.mktemp(f"shared-fmu-{kind}"), **recipes[kind])
+        return built[kind]
+
+    return get
+
+
 def jeffcott(
     k_y: float,
     k_z: float,

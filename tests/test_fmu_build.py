@@ -34,13 +34,9 @@ RPM = math.pi / 30
 
 
 @pytest.fixture(scope="module")
-def fmus(tmp_path_factory):
-    d = tmp_path_factory.mktemp("fmu")
-    return {
-        "torque": build(d),
-        "kinematic": build(d, name="Kinematic.fmu", drive="kinematic"),
-        "drive": build(d, name="Drive.fmu", drive_example=True),
-    }
+def fmus(shared_fmu):
+    """The session's FMUs (tests/conftest.py shared_fmu): these tests read them only."""
+    return {kind: shared_fmu(kind) for kind in ("torque", "kinematic", "drive")}
 
 
 def _with_fmu(table: str):

@@ -49,17 +49,18 @@ def host_exe(tmp_path_factory):
     return exe
 
 
-def unzip(fmu: Path) -> Path:
-    out = fmu.parent / (fmu.stem + "_unzipped")
+def unzip(fmu: Path, folder: Path | None = None) -> Path:
+    out = (folder or fmu.parent) / (fmu.stem + "_unzipped")
     with zipfile.ZipFile(fmu) as z:
         z.extractall(out)
     return out
 
 
 @pytest.fixture(scope="module")
-def rotor(tmp_path_factory):
-    fmu = build(tmp_path_factory.mktemp("fmu"))
-    return fmu, unzip(fmu)
+def rotor(shared_fmu, tmp_path_factory):
+    """The session's torque-drive FMU (read only), unzipped into this module's own folder."""
+    fmu = shared_fmu("torque")
+    return fmu, unzip(fmu, tmp_path_factory.mktemp("chost-unzipped"))
 
 
 def run_host(exe, unzipped, fmu, *extra, steps=STEPS, wrapper=(), **extra_env):

@@ -23,15 +23,14 @@ import pytest
 from rotorsim.analysis.critical import critical_speeds
 from rotorsim.assembly import assemble
 from rotorsim.scenario import load
-from tests.fmu_hosts.common import ROOT, SCENARIO, build, env
+from tests.fmu_hosts.common import ROOT, SCENARIO, env
 
 RPM = 30.0 / math.pi
 
 
 @pytest.fixture(scope="module")
-def runup(tmp_path_factory):
-    d = tmp_path_factory.mktemp("cosim")
-    rotor, drive = build(d), build(d, name="Drive.fmu", drive_example=True)
+def runup(shared_fmu):
+    rotor, drive = shared_fmu("torque"), shared_fmu("drive")  # the session's builds (read only)
     run = subprocess.run(
         [sys.executable, str(ROOT / "fmu" / "cosim_runup.py"), "--rotor", str(rotor), "--drive", str(drive), "--stop", "3.0"],
         capture_output=True,

@@ -21,7 +21,7 @@ import sys
 import numpy as np
 import pytest
 
-from tests.fmu_hosts.common import HOSTS, build, env, python313, reference, relative, run_host
+from tests.fmu_hosts.common import HOSTS, env, python313, reference, relative, run_host
 
 CHANNELS = {
     "node1.y": lambda r: r.stationary.y[:, 0],
@@ -40,13 +40,13 @@ PYTHONS = [pytest.param(sys.executable, id="py311"), pytest.param(PY313, id="py3
 
 
 @pytest.fixture(scope="module")
-def rotor_fmu(tmp_path_factory):
-    return build(tmp_path_factory.mktemp("fmu"))  # torque drive: the scenario's [fmu].drive
+def rotor_fmu(shared_fmu):
+    return shared_fmu("torque")  # torque drive: the scenario's [fmu].drive; the session's build (read only)
 
 
 @pytest.fixture(scope="module")
-def kinematic_fmu(tmp_path_factory):
-    return build(tmp_path_factory.mktemp("fmu"), name="Kinematic.fmu", drive="kinematic")
+def kinematic_fmu(shared_fmu):
+    return shared_fmu("kinematic")
 
 
 @pytest.fixture(scope="module")

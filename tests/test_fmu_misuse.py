@@ -9,12 +9,12 @@ lives on (and exits with status 0: run_host asserts it).
 
 import pytest
 
-from tests.fmu_hosts.common import build, run_host
+from tests.fmu_hosts.common import run_host
 
 
 @pytest.fixture(scope="module")
-def rotor_fmu(tmp_path_factory):
-    return build(tmp_path_factory.mktemp("fmu"), drive="kinematic")
+def rotor_fmu(shared_fmu):
+    return shared_fmu("kinematic")  # the session's build (read only)
 
 
 def test_fmu_lifecycle_misuse(rotor_fmu):
