@@ -32,6 +32,7 @@ from hypothesis import strategies as st
 
 from rotorsim.assembly import assemble
 from rotorsim.scenario import ScenarioError, loads, run_settings
+from rotorsim.system import MATRIX_NAMES
 
 from .hardening import counts
 from .hardening.mutations import BASE_DOCS, BASE_FILES, identifiers, mutated_scenarios, resolve, values
@@ -65,7 +66,10 @@ def check_outcome(doc: dict, text: str, simulate: bool = False) -> str:
             scenario = loads(text, FILE)
             system = assemble(scenario.rotor)
             for name in MATRICES:
-                assert np.all(np.isfinite(getattr(system, name))), f"{name} is not finite for\n{text}"
+                # The stored entries of the sparse matrices (the implicit zeros are finite): the same
+                # check as on the dense arrays, without making them (most of this test's time).
+                values = getattr(system.sparse, name).data if name in MATRIX_NAMES else getattr(system, name)
+                assert np.all(np.isfinite(values)), f"{name} is not finite for\n{text}"
             if simulate and scenario.simulation:
                 run_settings(scenario)
             outcome = "valid"
