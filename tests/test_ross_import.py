@@ -33,6 +33,8 @@ from rotorsim.assembly import assemble
 from rotorsim.ross import RossImportError, scenario_text
 from rotorsim.scenario import load, loads
 
+from .conftest import cli_inprocess
+
 DATA = Path(__file__).parent / "data" / "ross"
 REFS = json.loads((DATA / "references.json").read_text())["rotors"]
 RTOL = 1e-6
@@ -183,16 +185,18 @@ def _cli(*args, cwd):
     return subprocess.run([sys.executable, "-m", "rotorsim", *args], capture_output=True, text=True, cwd=cwd)
 
 
-def test_cli_writes_a_scenario_that_loads(tmp_path):
+def test_cli_writes_a_scenario_that_loads(tmp_path, capsys):
+    """Through rotorsim.cli.main in this process (what the command writes and prints; the
+    process-level one-line refusal below stays a subprocess)."""
     out = tmp_path / "scenario.toml"
-    r = _cli("import-ross", str(DATA / "rotor_example.toml"), "-o", str(out), cwd=tmp_path)
+    r = cli_inprocess(capsys, "import-ross", str(DATA / "rotor_example.toml"), "-o", str(out), cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert str(out) in r.stdout
     assert load(out).rotor.n_nodes == 7
-    again = _cli("import-ross", str(DATA / "friswell_5_9_1.toml"), "-o", str(out), cwd=tmp_path)
+    again = cli_inprocess(capsys, "import-ross", str(DATA / "friswell_5_9_1.toml"), "-o", str(out), cwd=tmp_path)
     assert again.returncode != 0 and "--force" in again.stderr
     assert load(out).title == "rotor_example"  # not overwritten
-    forced = _cli("import-ross", str(DATA / "friswell_5_9_1.toml"), "-o", str(out), "--force", cwd=tmp_path)
+    forced = cli_inprocess(capsys, "import-ross", str(DATA / "friswell_5_9_1.toml"), "-o", str(out), "--force", cwd=tmp_path)
     assert forced.returncode == 0, forced.stderr
     assert load(out).title == "friswell_5_9_1"
 

@@ -19,7 +19,7 @@ from rotorsim.mcaplog import RunRecorder, read_run, run_metadata
 from rotorsim.scenario import load, run_settings
 from rotorsim.simulate import simulate
 
-from .conftest import SCENARIOS
+from .conftest import SCENARIOS, cli_inprocess
 
 RUNUP = SCENARIOS / "runup_general_rotor.toml"
 
@@ -90,7 +90,7 @@ def wait_for_samples(path, minimum_bytes=200_000, timeout=60):
     raise AssertionError("the run wrote nothing in time")
 
 
-def test_cli_simulate_out_and_replay_json(tmp_path):
+def test_cli_simulate_out_and_replay_json(tmp_path, capsys):
     log = tmp_path / "r.mcap"
     proc = subprocess.run(
         [sys.executable, "-m", "rotorsim.cli", "simulate", str(RUNUP), "--out", str(log), "--json", "--modes", "6"],
@@ -108,7 +108,7 @@ def test_cli_simulate_out_and_replay_json(tmp_path):
     assert {s["propagator"] for s in how["stretches"]} == {"magnus"}
     assert {s["model"] for s in how["stretches"]} == {"6 modes/plane"}
     assert how["stretches"][0]["t_start_s"] == 0.0 and how["stretches"][-1]["t_end_s"] == 2.0
-    rep = subprocess.run([sys.executable, "-m", "rotorsim.cli", "replay", str(log), "--json"], capture_output=True, text=True)
+    rep = cli_inprocess(capsys, "replay", str(log), "--json")  # the reader, in this process
     info = json.loads(rep.stdout)
     assert info["status"] == "ok" and info["samples"] == 4001 and info["complete"]
 
@@ -129,7 +129,7 @@ def test_sigterm_closes_the_log(tmp_path):
     assert all("footer" not in p for p in run.problems), run.problems
 
 
-def test_sigkill_leaves_a_readable_prefix(tmp_path):
+def test_sigkill_leaves_a_readable_prefix(tmp_path, capsys):
     log = tmp_path / "kill.mcap"
     proc = cli(
         "simulate", str(short_scenario(tmp_path, method="DOP853")), "--out", str(log), "--quiet"
@@ -137,7 +137,7 @@ def test_sigkill_leaves_a_readable_prefix(tmp_path):
     wait_for_samples(log)
     os.kill(proc.pid, signal.SIGKILL)
     proc.communicate(timeout=60)
-    rep = subprocess.run([sys.executable, "-m", "rotorsim.cli", "replay", str(log), "--json"], capture_output=True, text=True)
+    rep = cli_inprocess(capsys, "replay", str(log), "--json")  # the reader, in this process
     assert rep.returncode == 0, rep.stderr
     info = json.loads(rep.stdout)
     assert not info["complete"] and info["samples"] > 100 and info["problems"]
