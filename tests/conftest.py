@@ -67,6 +67,18 @@ def shared_fmu(tmp_path_factory):
     return get
 
 
+@pytest.fixture(scope="session")
+def dask_scheduler(tmp_path_factory):
+    """One real Dask cluster for the session: a ``dask scheduler`` and two ``dask worker``
+    processes on loopback (tests/sweep_helpers.dask_cluster), shared by the sweep tests that
+    use a cluster without being about its lifecycle (test_sweep_run, test_sweep_scheduler);
+    the tests of clusters that rotorsim starts, kills or loses start their own."""
+    from .sweep_helpers import dask_cluster
+
+    with dask_cluster(tmp_path_factory.mktemp("dask")) as cluster:
+        yield cluster
+
+
 def jeffcott(
     k_y: float,
     k_z: float,

@@ -27,6 +27,7 @@ from rotorsim.sweep.runner import run_serial, run_sweep
 from rotorsim.sweep.store import read_results, to_table
 
 from .sweep_helpers import NO_DASHBOARD, write_sweep
+from .sweep_helpers import descendants as _descendants
 from .test_sweep_run import rows_equal
 
 
@@ -144,24 +145,6 @@ def test_a_worker_killed_mid_sweep(tmp_path, client2):
     assert [r["case"] for r in rows] == list(range(6)) and all(r["status"] == "ok" for r in rows)
     assert killed["pid"] not in client2.run(os.getpid).values()  # the worker did die (the nanny restarted it)
     rows_equal(table, to_table(run_serial(sweep), sweep.keys))
-
-
-def _descendants(pid: int) -> list[int]:
-    """Processes started by ``pid`` (its local cluster's workers), from /proc."""
-    children: dict[int, list[int]] = {}
-    for d in Path("/proc").iterdir():
-        if d.name.isdigit():
-            try:
-                ppid = int((d / "stat").read_text().rsplit(")", 1)[1].split()[1])
-            except (OSError, IndexError, ValueError):
-                continue
-            children.setdefault(ppid, []).append(int(d.name))
-    out, todo = [], [pid]
-    while todo:
-        for c in children.get(todo.pop(), []):
-            out.append(c)
-            todo.append(c)
-    return out
 
 
 def _rows_on_disk(out: Path) -> int:

@@ -1,4 +1,5 @@
-"""Sweeps on a real local Dask cluster (worker processes) against direct runs of their cases.
+"""Sweeps on a real Dask cluster (a ``dask scheduler`` and two ``dask worker`` processes, the
+session's: tests/conftest.py dask_scheduler) against direct runs of their cases.
 
 References: a direct run of each case's scenario, written to a file and run as a user
 would (``rotorsim.scenario.load``, ``run_scenario``, the analysis functions; and the
@@ -12,10 +13,7 @@ the same table, whatever the number of workers and the order cases finish in.
 from __future__ import annotations
 
 import json
-import logging
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -33,17 +31,15 @@ from rotorsim.sweep.runner import run_sweep
 from rotorsim.sweep.store import read_results
 
 from .conftest import RPM
-from .sweep_helpers import MIXED, NO_DASHBOARD, write_sweep
+from .sweep_helpers import MIXED, write_sweep
 
 
 @pytest.fixture(scope="module")
-def client2():
-    from distributed import Client, LocalCluster
+def client2(dask_scheduler):
+    """A client of the session's 2-worker cluster (tests/conftest.py dask_scheduler)."""
+    from distributed import Client
 
-    with (
-        LocalCluster(n_workers=2, threads_per_worker=1, **NO_DASHBOARD, silence_logs=logging.ERROR) as cluster,
-        Client(cluster) as client,
-    ):
+    with Client(dask_scheduler.address, timeout=60) as client:
         yield client
 
 
@@ -128,22 +124,10 @@ def test_every_case_equals_a_direct_run(mixed, tmp_path, capsys):
     # One case through the command line, as a user reproduces it: rotorsim sweep --case, then simulate / critical.
     assert main(["sweep", str(path), "--case", "5"]) == 0
     (tmp_path / "cli5.toml").write_text(capsys.readouterr().out)
-    sim = json.loads(
-        subprocess.run(
-            [sys.executable, "-m", "rotorsim.cli", "simulate", str(tmp_path / "cli5.toml"), "--json"],
-            capture_output=True,
-            text=True,
-            check=True,
-        ).stdout
-    )
-    crit = json.loads(
-        subprocess.run(
-            [sys.executable, "-m", "rotorsim.cli", "critical", str(tmp_path / "cli5.toml"), "--json"],
-            capture_output=True,
-            text=True,
-            check=True,
-        ).stdout
-    )
+    assert main(["simulate", str(tmp_path / "cli5.toml"), "--json"]) == 0
+    sim = json.loads(capsys.readouterr().out)
+    assert main(["critical", str(tmp_path / "cli5.toml"), "--json"]) == 0
+    crit = json.loads(capsys.readouterr().out)
     r5 = rows[5]
     assert [r5[f"runup_node{p['node']}_peak_m"] for p in sim["peaks"]] == [p["amplitude_m"] for p in sim["peaks"]]
     assert [r5[f"critical_{j}_rpm"] for j in range(1, 5)] == crit["critical_speeds_rpm"][:4]
