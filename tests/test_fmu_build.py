@@ -196,13 +196,15 @@ def test_model_description_header_units_and_structure(fmus):
     assert droot.get("license") == "MIT" and droot.find("CoSimulation").get("modelIdentifier") == "RotorsimDrive"
 
 
-def test_one_module_name_per_build(tmp_path):
-    """FMUs of different scenarios must not share a model module name (they load side by side in one process)."""
+def test_one_module_name_per_build(tmp_path, fmus):
+    """FMUs of different scenarios must not share a model module name (they load side by side in one process).
+
+    SCENARIO's build is the session's (fmus["torque"], built by the same CLI); the other is built here."""
     other = tmp_path / "other.toml"
     other.write_text(SCENARIO.read_text().replace("sensor_nodes = [1, 4, 8]", "sensor_nodes = [1, 8]"))
     names = []
-    for sc in (SCENARIO, other):
-        with zipfile.ZipFile(build(tmp_path, sc, name=f"{Path(sc).stem}.fmu")) as z:
+    for fmu in (fmus["torque"], build(tmp_path, other, name="other.fmu")):
+        with zipfile.ZipFile(fmu) as z:
             names.append(json.loads(z.read("resources/fmi2_build.json"))["module"])
     assert names[0] != names[1] and all(n.startswith("rotorsim_rotor_") for n in names)
 
