@@ -272,14 +272,15 @@ def test_fmpy_compiles_the_sources(fmus, tmp_path):
         assert relative(b[name], a[name]) < 1e-12, name  # other flags, other rounding; nothing more
 
 
-def test_model_description_equals_the_pythonfmu_fmus(fmus, tmp_path):
-    """Variable by variable (rotorsim.fmuspec): an importer can swap one FMU for the other."""
+def test_model_description_equals_the_pythonfmu_fmus(fmus, shared_fmu):
+    """Variable by variable (rotorsim.fmuspec): an importer can swap one FMU for the other.
+
+    The pythonfmu FMUs are the session's (tests/conftest.py shared_fmu: ``rotorsim fmu`` of the
+    same scenario, its [fmu].drive torque, and ``--drive kinematic``)."""
     from fmpy import read_model_description
 
-    from rotorsim.fmubuild import build_fmu
-
     for drive, fmu in fmus.items():
-        py = build_fmu(SCENARIO, tmp_path / f"Py_{drive}.fmu", drive=drive)
+        py = shared_fmu(drive)
         a, b = read_model_description(str(fmu)), read_model_description(str(py))
         assert len(a.modelVariables) == len(b.modelVariables)
         for va, vb in zip(a.modelVariables, b.modelVariables):
