@@ -38,6 +38,47 @@ def general_system(general_scenario):
     return assemble(general_scenario.rotor)
 
 
+@pytest.fixture(scope="session")
+def shared_fmu(tmp_path_factory):
+    """``shared_fmu(kind)``: the pythonfmu FMU of ``kind``, built once per session by the CLI
+    (tests/fmu_hosts/common.build, a subprocess, as users build it) and shared by the FMU tests
+    that only read it (importers unzip it elsewhere):
+
+    * "torque": ``Rotor.fmu`` of fmu/scenarios/general_rotor_runup.toml (its [fmu].drive, torque);
+    * "kinematic": ``Kinematic.fmu``, the same scenario with ``--drive kinematic``;
+    * "drive": ``Drive.fmu``, the ``--drive-example`` PI drive.
+
+    A test about building itself (names, errors, a fresh build) builds its own.
+    """
+    from tests.fmu_hosts.common import build
+
+    built: dict[str, Path] = {}
+    recipes = {
+        "torque": dict(name="Rotor.fmu"),
+        "kinematic": dict(name="Kinematic.fmu", drive="kinematic"),
+        "drive": dict(name="Drive.fmu", drive_example=True),
+    }
+
+    def get(kind: str) -> Path:
+        if kind not in built:
+            built[kind] = build(tmp_path_factory.mktemp(f"shared-fmu-{kind}"), **recipes[kind])
+        return built[kind]
+
+    return get
+
+
+@pytest.fixture(scope="session")
+def dask_scheduler(tmp_path_factory):
+    """One real Dask cluster for the session: a ``dask scheduler`` and two ``dask worker``
+    processes on loopback (tests/sweep_helpers.dask_cluster), shared by the sweep tests that
+    use a cluster without being about its lifecycle (test_sweep_run, test_sweep_scheduler);
+    the tests of clusters that rotorsim starts, kills or loses start their own."""
+    from .sweep_helpers import dask_cluster
+
+    with dask_cluster(tmp_path_factory.mktemp("dask")) as cluster:
+        yield cluster
+
+
 def jeffcott(
     k_y: float,
     k_z: float,
@@ -116,3 +157,35 @@ TABLE3_ANISOTROPIC = (
     Bearing(2, kyy=0.33e8, kzz=0.5e8, cyy=1800.0, czz=2500.0),
     Bearing(7, kyy=0.25e8, kzz=0.4e8, cyy=1800.0, czz=1200.0),
 )
+
+
+class CliRun:
+    """What a command printed and returned, in the shape of ``subprocess.CompletedProcess``."""
+
+    def __init__(self, returncode: int, stdout: str, stderr: str):
+        self.returncode, self.stdout, self.stderr = returncode, stdout, stderr
+
+
+def cli_inprocess(capsys, *argv, cwd=None) -> CliRun:
+    """``rotorsim ARGV`` through :func:`rotorsim.cli.main` in this process (the console entry
+    point's function, the same code as ``python -m rotorsim``), for tests of what a command
+    prints and returns rather than of the process itself (those stay subprocesses: signals,
+    pipes, imports, install).  argparse's exits (``--help``, a bad option) are SystemExit,
+    caught here as the exit status; an exception that ``main`` lets through fails the test,
+    as a traceback of the command would.  ``cwd`` (a folder) runs the command from there."""
+    import os
+
+    from rotorsim.cli import main
+
+    capsys.readouterr()  # what the test printed before belongs to the test
+    here = os.getcwd()
+    if cwd is not None:
+        os.chdir(cwd)
+    try:
+        code = main([str(a) for a in argv])
+    except SystemExit as exc:
+        code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+    finally:
+        os.chdir(here)
+    out = capsys.readouterr()
+    return CliRun(code, out.out, out.err)
