@@ -429,12 +429,21 @@ def lowest_mode_accuracy(system: System) -> LowestModeAccuracy | None:
         return None
     if not lam > 0:
         return None
-    comp = componentwise_bound(ab_K, ab_M, x_perm, lam)
-    state = None
-    if system.ndof < STATE_SPACE_MAX_DOF:
-        K, M = (np.asarray(A)[np.ix_(perm, perm)] for A in (system.K, system.M))
-        state = sum(state_space_bound(K, M, ab_M, x_perm, lam))
-    return LowestModeAccuracy(math.sqrt(lam), float(comp), None if state is None else float(state))
+    # An estimate of round-off must not itself warn: entries near the ends of the float range
+    # (a Young's modulus of 1e-300, say) overflow or cast NaN inside it; a bound that is not
+    # finite is reported as 100 % (LowestModeAccuracy.bound caps at 1).
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        comp = componentwise_bound(ab_K, ab_M, x_perm, lam)
+        state = None
+        if system.ndof < STATE_SPACE_MAX_DOF:
+            K, M = (np.asarray(A)[np.ix_(perm, perm)] for A in (system.K, system.M))
+            try:
+                state = sum(state_space_bound(K, M, ab_M, x_perm, lam))
+            except (np.linalg.LinAlgError, ValueError):
+                state = math.inf
+    comp, state = (x if x is None or math.isfinite(x) else math.inf for x in (float(comp), state))
+    return LowestModeAccuracy(math.sqrt(lam), comp, None if state is None else float(state))
 
 
 def _warn_if_ill_conditioned(system: System) -> None:

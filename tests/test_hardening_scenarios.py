@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from rotorsim.assembly import assemble
@@ -117,6 +117,59 @@ def test_emitter_round_trips_any_document(doc):
 
 @fuzz_settings("test_mutated_scenarios_load_or_fail_clearly")
 @given(mutated_scenarios())
+# Found by the slow run (derandomized): a Young's modulus of 1e-300 made the accuracy bound of the
+# IllConditionedWarning cast NaN (a numpy RuntimeWarning on the way); the bound now stays quiet.
+@example(
+    case=(
+        "general_rotor_real_bearings.toml",
+        {
+            "title": "Jei & Lee general rotor on anisotropic, cross-coupled, speed-dependent bearings",
+            "model": {"rotary_inertia": True, "shear": True},
+            "materials": {"steel": {"young_modulus": 1e-300, "density": 7806.0, "poisson_ratio": 0.3}},
+            "elements": [
+                {"length": 0.26, "radius": 0.05, "material": "steel"},
+                {"length": 0.2, "radius": 0.05, "material": "steel"},
+                {
+                    "count": 2,
+                    "length": 0.44,
+                    "material": "steel",
+                    "area": 0.0314159,
+                    "Iy": 6.545e-05,
+                    "Iz": 9.163e-05,
+                    "shear_factor": 0.849673202614379,
+                },
+                {"length": 0.2, "radius": 0.075, "material": "steel"},
+                {"length": 0.16, "radius": 0.05, "material": "steel"},
+                {"length": 0.3, "radius": 0.05, "material": "steel"},
+            ],
+            "disks": [
+                {"node": 1, "mass": 196.2, "eccentricity": [1e-05, 5e-06], "Ix": 3.9237, "Iy": 2.6158, "Iz": 2.6158},
+                {"node": 8, "mass": 55.18, "Ix": 0.6207, "Iy": 0.3564, "Iz": 0.3564},
+            ],
+            "bearings": [
+                {
+                    "node": 2,
+                    "speeds_rpm": [0, 10000, 20000, 30000],
+                    "kyy": [30000000.0, 33000000.0, 36000000.0, 40000000.0],
+                    "kzz": [45000000.0, 50000000.0, 55000000.0, 60000000.0],
+                    "kyz": [0.0, 200000.0, 400000.0, 600000.0],
+                    "kzy": [0.0, -200000.0, -400000.0, -600000.0],
+                    "cyy": 1800.0,
+                    "czz": 2500.0,
+                },
+                {
+                    "node": 7,
+                    "speeds_rpm": [0, 30000],
+                    "kyy": [25000000.0, 30000000.0],
+                    "kzz": [40000000.0, 45000000.0],
+                    "cyy": 1800.0,
+                    "czz": 1200.0,
+                },
+            ],
+        },
+        [("out of range", ("materials", "steel", "young_modulus"))],
+    ),
+).via("discovered failure")
 def test_mutated_scenarios_load_or_fail_clearly(case):
     _, doc, _ = case
     check_outcome(doc, dumps(doc))
