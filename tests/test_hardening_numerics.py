@@ -36,7 +36,7 @@ import warnings
 import numpy as np
 import pytest
 import scipy.linalg
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from rotorsim.analysis.critical import critical_speeds
@@ -191,16 +191,30 @@ def check_rigid_body_modes(rotor: Rotor) -> None:
     assert zero <= 1e-11 * lam[-1], (lam[:6], lam[-1])
     assert lam[4] >= 1e3 * zero and lam[4] > 0, (lam[:6], lam[-1])
     # The same in the state-space eigenvalues (Eq. 27) that whirl() uses: 8 roots near 0 (4
-    # double roots, defective, which round-off moves by about sqrt(ε λ_max), i.e. by a share
-    # sqrt(ε λ_max / λ_5) of the first flexible root).
+    # double roots, defective, which round-off ε‖M⁻¹K‖ in the formed state matrix moves by about
+    # sqrt(ε ‖M⁻¹K‖), i.e. by a share sqrt(ε ‖M⁻¹K‖ / λ_5) of the first flexible root).  ‖M⁻¹K‖,
+    # not λ_max: M⁻¹K is not symmetric and its norm exceeds λ_max where M is far from a multiple of
+    # I (28x for a 1e-4 m² element beside a 0.03 m² one: rigid roots at 2 rad/s, 4 % of the first
+    # flexible 55.6 rad/s, 118 sqrt(ε λ_max) but 22 sqrt(ε ‖M⁻¹K‖); pinned as an example).
     roots = np.sort(np.abs(state_eigenvalues(system, 0.0)[0]))
-    assert roots[7] <= max(1e-3, 100 * math.sqrt(2.2e-16 * lam[-1] / lam[4])) * roots[8], roots[:10]
+    formed = np.linalg.norm(np.linalg.solve(system.M, system.K), 1)
+    assert roots[7] <= max(1e-3, 100 * math.sqrt(2.2e-16 * formed / lam[4])) * roots[8], roots[:10]
     assert np.all(np.isfinite(whirl(system, 1000.0).eigenvalues))
     assert np.all(np.isfinite(critical_speeds(system)))
 
 
+def _thin_beside_thick() -> Rotor:
+    """The slow run's counterexample to a round-off model in λ_max: a 1e-4 m² element beside a 0.03 m² one."""
+    steel = Material(name="steel", young_modulus=207.8e9, density=7806.0, poisson_ratio=0.3)
+    thin = ShaftElement(length=1.0, area=1e-4, Iy=1e-8 / 12, Iz=1e-8 / 12, material=steel, shear_factor=0.8496732026143791)
+    thick = ShaftElement.round(length=10**-1.296875, radius=0.1, material=steel, shear_factor=0.886, internal_viscous=2e-4)
+    flat = ShaftElement(length=1.0, area=1e-3, Iy=1e-7 / 12, Iz=1e-5 / 12, material=steel, shear_factor=0.8496732026143791)
+    return Rotor(elements=(thin, thick, flat), disks=(), bearings=(), options=ModelOptions(rotary_inertia=False, shear=False))
+
+
 @fuzz_settings("test_unsupported_rotor_has_four_rigid_body_modes")
 @given(rotors(bearings=False))
+@example(_thin_beside_thick())
 def test_unsupported_rotor_has_four_rigid_body_modes(rotor):
     check_rigid_body_modes(rotor)
 

@@ -173,10 +173,15 @@ def _wait_rows(proc, out: Path, rows: int, timeout_s: float = 300.0) -> None:
         time.sleep(0.1)
 
 
-@pytest.mark.slow  # three CLI runs killed, interrupted and resumed: ~60 s
+@pytest.mark.slow  # three CLI runs killed, interrupted and resumed: ~40 s
 def test_driver_killed_interrupted_and_resumed(tmp_path):
-    """SIGKILL the driver (parts on disk survive), resume and Ctrl-C it, resume to the end."""
-    path = write_sweep(tmp_path, RUNUPS.format(n=9))
+    """SIGKILL the driver (parts on disk survive), resume and Ctrl-C it, resume to the end.
+
+    Each case must outlast the store's flush period (rows reach the disk within FLUSH_S = 1 s):
+    with the default Magnus maps a 0.3 s run-up takes about 0.1 s and all nine cases were on disk
+    before the first kill (a CI failure, "assert 9 < 9").  2 s of simulated time through solve_ivp
+    (DOP853) takes about 1 s per case here."""
+    path = write_sweep(tmp_path, RUNUPS.format(n=9).replace("values = [0.3]", "values = [2.0]"), method="DOP853")
     out = tmp_path / "out"
     env = dict(os.environ)
     args = [str(path), "--out", str(out), "--workers", "1", "--json"]

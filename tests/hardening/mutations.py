@@ -16,7 +16,8 @@ picks a node of the document (any table, array or value) and one of:
 - ``node out of range``: a ``node`` or an output node becomes -3 .. 40, 0, 2**63 - 1;
 - ``duplicated item``: an item of an array (an element, a disk, a bearing ...) is repeated;
 - ``huge mesh``: an element's ``count`` or ``subdivisions`` becomes 10 .. 2**63 - 1 (a mesh of
-  a few hundred elements is legal but takes seconds, so the values stay either small or too big);
+  a few thousand elements is legal but takes minutes through ``rotorsim critical``, so the values
+  stay either small or above the mesh limit of 20000 elements);
 - ``bad choice``: a string becomes another string (an unknown material, a profile ...).
 
 :func:`resolve` tells whether an error key such as ``elements[3].eccentricity[2]`` names a
@@ -149,7 +150,7 @@ def mutation(draw, doc, under=()):
         if element_tables:
             where = draw(st.sampled_from(element_tables))
             name = draw(st.sampled_from(["count", "subdivisions"]))
-            get(doc, where)[name] = draw(st.sampled_from([10, 20, 1001, 5000, 10**6, 10**12, 2**63 - 1]))
+            get(doc, where)[name] = draw(st.sampled_from([10, 20, 20001, 50000, 10**6, 10**12, 2**63 - 1]))
             return kind, (*where, name)
         kind = "wrong type"
     if kind == "node out of range":
