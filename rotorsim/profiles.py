@@ -174,7 +174,7 @@ def friction_torque(load_torque: float, speed, drive):
 
     ``speed`` and ``drive`` may be arrays (broadcast).
     """
-    if np.ndim(speed) == 0 and np.ndim(drive) == 0:
+    if (type(speed) is float and type(drive) is float) or (np.ndim(speed) == 0 and np.ndim(drive) == 0):
         if speed > 0:
             return load_torque
         if speed < 0:

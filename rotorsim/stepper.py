@@ -140,6 +140,9 @@ class RotorStepper:
         self._loads_key = None
         self._folded: OrderedDict = OrderedDict()
         self._torque_drive: Torque | None = None
+        self._bearing_nodes = tuple(b.node for b in system.bearings)
+        self._v: np.ndarray | None = None  # work array of the fast steps
+        self._memo = None  # the last fast step's map (see _step_fast)
         self.reset()
 
     # -- state ---------------------------------------------------------------------------
@@ -168,6 +171,7 @@ class RotorStepper:
         self.model.coords = None
         self._checked = 0
         self._held = (HELD_NONE, 0.0)
+        self._memo = None
         c = self.model.coordinates(self.speed)
         if initial == "rest":
             q, v = np.zeros(self.system.ndof), np.zeros(self.system.ndof)
@@ -213,6 +217,7 @@ class RotorStepper:
             state.get("checked", math.floor(self.t / self.refresh_interval + 1e-9) if self.refresh_interval else 0)
         )
         self._held = tuple(state.get("held", (HELD_NONE, 0.0)))
+        self._memo = None
 
     @staticmethod
     def state_to_bytes(state: dict) -> bytes:
@@ -434,8 +439,20 @@ class RotorStepper:
     def _step_fast(self, dt: float, speed, acceleration) -> None:
         """One step by the fast propagators; which one depends only on the inputs of this and the last step."""
         aug = self._augmented()
-        v = np.concatenate((self.x, (1.0, math.cos(self.angle), math.sin(self.angle))))
+        n2 = self.x.shape[0]
+        v = self._v
+        if v is None or v.shape[0] != n2 + 3:
+            v = self._v = np.empty(n2 + 3)
+            v[n2] = 1.0
+        # v = (x, 1, cos θ, sin θ) in a work array (the maps' products make new arrays).
+        v[:n2] = self.x
+        v[n2 + 1], v[n2 + 2] = math.cos(self.angle), math.sin(self.angle)
         held = self._held
+        # The last step's map, when this step takes the same path with the same map (the held input
+        # and step unchanged, the same coordinates and loads): what the lookups below would return.
+        memo = self._memo
+        if memo is not None and (memo[1] is not aug or memo[2] is not self._folded or self._loads_key is None):
+            memo = self._memo = None
         if self.drive == "kinematic":
             if acceleration == 0.0:
                 if held[0] == HELD_SPEED and held[1] != speed:
@@ -443,19 +460,38 @@ class RotorStepper:
                     # interpolated in speed rather than one exponential per new speed.
                     interp = self._interpolated(("staircase", dt), Ramp(0.0), dt, speed)
                     x = interp.step_folded(self._fold(("staircase", dt), interp.B), v, speed)
+                    self._memo = None
                 else:
-                    T = aug.exact(speed, dt)  # constant speed: the cached exact transition
-                    x = self._fold(("exact", speed, dt), T) @ v
+                    tag = ("exact", speed, dt)
+                    if memo is not None and memo[0] == tag:
+                        F = memo[3]
+                    else:
+                        T = aug.exact(speed, dt)  # constant speed: the cached exact transition
+                        F = self._fold(tag, T)
+                        self._memo = (tag, aug, self._folded, F)
+                    x = F.dot(v)
                 new_speed, dth = speed, speed * dt
                 self._held = (HELD_SPEED, speed)
             else:
-                drive = Ramp(acceleration)
-                if held == (HELD_ACCEL, acceleration) and not crossed_kinks(self._kinks(), drive, speed, dt).size:
-                    key = ("ramp", dt, acceleration)
-                    interp = self._interpolated(key, drive, dt, speed)
-                    x = interp.step_folded(self._fold(key, interp.B), v, speed)
-                else:  # Ω̇ just set: a direct step (a fit pays off once the input is held)
-                    x = self._fold(None, self._direct(drive, dt, speed)[0]) @ v
+                tag = ("ramp", dt, acceleration)
+                if (
+                    memo is not None
+                    and memo[0] == tag
+                    and memo[4].contains(speed)
+                    and not memo[6]
+                    and held == (HELD_ACCEL, acceleration)
+                ):
+                    x = memo[4].step_folded(memo[3], v, speed)
+                else:
+                    drive = Ramp(acceleration)
+                    if held == (HELD_ACCEL, acceleration) and not crossed_kinks(self._kinks(), drive, speed, dt).size:
+                        interp = self._interpolated(tag, drive, dt, speed)
+                        B = self._fold(tag, interp.B)
+                        x = interp.step_folded(B, v, speed)
+                        self._memo = (tag, aug, self._folded, B, interp, None, bool(self._kinks().size))
+                    else:  # Ω̇ just set: a direct step (a fit pays off once the input is held)
+                        x = self._fold(None, self._direct(drive, dt, speed)[0]).dot(v)
+                        self._memo = None
                 new_speed, dth = speed + acceleration * dt, speed * dt + 0.5 * acceleration * dt * dt
                 self._held = (HELD_ACCEL, acceleration)
             self.accel = acceleration
@@ -463,19 +499,31 @@ class RotorStepper:
             drive = self._torque_drive
             if drive is None or drive.torque != self.drive_torque or drive.polar_inertia != self.model.polar_inertia:
                 drive = self._torque_drive = Torque(self.drive_torque, self.model.polar_inertia, *self.load_model)
-            if held == (HELD_TORQUE, self.drive_torque) and not crossed_kinks(self._kinks(), drive, self.speed, dt).size:
-                key = ("torque", dt, self.drive_torque)
-                interp = self._interpolated(key, drive, dt, self.speed)
-                x, m = interp.step_folded(self._fold(key, interp.B), v, self.speed), interp.substeps
+            tag = ("torque", dt, self.drive_torque)
+            if (
+                memo is not None
+                and memo[0] == tag
+                and memo[5] is drive
+                and memo[4].contains(self.speed)
+                and not memo[6]
+                and held == (HELD_TORQUE, self.drive_torque)
+            ):
+                x = memo[4].step_folded(memo[3], v, self.speed)
+            elif held == (HELD_TORQUE, self.drive_torque) and not crossed_kinks(self._kinks(), drive, self.speed, dt).size:
+                interp = self._interpolated(tag, drive, dt, self.speed)
+                B = self._fold(tag, interp.B)
+                x = interp.step_folded(B, v, self.speed)
+                self._memo = (tag, aug, self._folded, B, interp, drive, bool(self._kinks().size))
             else:
                 T, m = self._direct(drive, dt, self.speed)
-                x = self._fold(None, T) @ v
+                x = self._fold(None, T).dot(v)
+                self._memo = None
             # The spin by one RK4 step through the Gauss points (the maps' own sub-steps differ from it by
             # O(h⁵ Ω⁽⁵⁾), far below the tolerance; simulate() advances it the same way).
             new_speed, dth = drive.advance(self.speed, dt, 1)
             self._held = (HELD_TORQUE, self.drive_torque)
             self.accel = self._spin_torque(new_speed) / self.model.polar_inertia
-        if not math.isfinite(x.sum()):  # one reduction: an inf or nan anywhere shows in the sum
+        if not math.isfinite(np.add.reduce(x)):  # one reduction: an inf or nan anywhere shows in the sum
             raise RuntimeError(f"the state is no longer finite after the step at t = {self.t:.6g} s")
         self.x, self.speed = x, new_speed
         self.angle += dth
@@ -504,9 +552,19 @@ class RotorStepper:
         key = ("outputs", id(om))
         hit = self._folded.get(key)
         if hit is None or hit[0] is not om:
-            hit = self._folded[key] = (om, om.folded(self.model.unbalance, gc, gs))
-        v = np.concatenate((self.x, (self.speed * self.speed, self.accel, math.cos(self.angle), math.sin(self.angle))))
-        y, z, fy, fz = om.sample_folded(hit[1], v, self.speed, self.angle)
+            O = om.folded(self.model.unbalance, gc, gs)
+            S = om.stacked(O)
+            n2 = 2 * self.model.coords.n
+            hit = self._folded[key] = (om, O, S, np.empty(n2 + 4), np.empty(4), n2)
+        _, O, S, v, kappa, n2 = hit
+        v[:n2] = self.x
+        v[n2], v[n2 + 1], v[n2 + 2], v[n2 + 3] = self.speed * self.speed, self.accel, math.cos(self.angle), math.sin(self.angle)
+        if S is None:  # speed-dependent bearings: their coefficients at Ω
+            y, z, fy, fz = om.sample_folded(O, v, self.speed, self.angle)
+        else:
+            out = om.sample_stacked(S, v, self.speed, self.angle, kappa)
+            ns, nb = om.ns, om.nb
+            y, z, fy, fz = out[:ns], out[ns : 2 * ns], out[2 * ns : 2 * ns + nb], out[2 * ns + nb :]
         return {
             "t": self.t,
             "speed": self.speed,
@@ -517,7 +575,7 @@ class RotorStepper:
             "bearing_fy": fy,
             "bearing_fz": fz,
             "nodes": self.sensor_nodes,
-            "bearing_nodes": tuple(b.node for b in self.system.bearings),
+            "bearing_nodes": self._bearing_nodes,
         }
 
     def recorded_outputs(self) -> dict:

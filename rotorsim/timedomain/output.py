@@ -12,6 +12,7 @@ truncated modes, F_res c(t), to the displacements (not to the velocities).
 from __future__ import annotations
 
 import cmath
+import math
 
 import numpy as np
 
@@ -173,6 +174,50 @@ class OutputMap:
             fy, fz = self._forces(pb, u[r_p:], speed, e, coef[0], coef[1], coef[2], coef[3])
         s = trans * e
         return s.real, s.imag, fy, fz
+
+    def stacked(self, O: np.ndarray) -> np.ndarray | None:
+        """The folded matrix of :meth:`folded` as one real stack (4 outputs, N), or None for speed-dependent bearings.
+
+        With e = cos θ + j sin θ the rotation and the bearing forces of :meth:`sample_folded`
+        are real-linear in v: the outputs (y, z of the nodes, f_y, f_z of the bearings) are
+        Σ_k κ_k (S_k v), κ = (cos θ, sin θ, Ω cos θ, Ω sin θ), rows k of the stack.  For a
+        complex row X acting on v, X e = cos θ X + sin θ (jX); the force
+        f = −(a_K q_s + b_K q̄_s + a_C v_s + b_C v̄_s) with q_s = P e, v_s = (V + jΩ P) e
+        (P, V the bearings' displacement and velocity rows) gives the four parts
+        L_K(P) + L_C(V), L_K(jP) + L_C(jV), L_C(jP), L_C(−P), L(X) = −(a X + b X̄).
+        The same sums as :meth:`sample_folded` in another order (equal to round-off), in two
+        products (:meth:`sample_stacked`).
+        """
+        if self.varying:
+            return None
+        ns, r_p = self.ns, self.Aq.shape[1]
+        t, P, V = O[:ns], O[ns:r_p], O[r_p:]
+        aK, bK, aC, bC = (self.coef[i][:, None] for i in range(4))
+
+        def LK(X):
+            return -(aK * X + bK * X.conj())
+
+        def LC(X):
+            return -(aC * X + bC * X.conj())
+
+        zero_t = np.zeros_like(t)
+        parts = [
+            (t, LK(P) + LC(V)),
+            (1j * t, LK(1j * P) + LC(1j * V)),
+            (zero_t, LC(1j * P)),
+            (zero_t, LC(-P)),
+        ]
+        S = np.stack([np.concatenate([tt.real, tt.imag, f.real, f.imag]) for tt, f in parts])  # (4, 2 ns + 2 nb, N)
+        return np.ascontiguousarray(S.reshape(-1, O.shape[1]))
+
+    def sample_stacked(self, S: np.ndarray, v: np.ndarray, speed: float, theta: float, kappa: np.ndarray) -> np.ndarray:
+        """:meth:`sample_folded` from :meth:`stacked`: (y, z, f_y, f_z) concatenated, one array.
+
+        ``kappa`` is a work array of 4 (filled here with (cos θ, sin θ, Ω cos θ, Ω sin θ)).
+        """
+        c, s = math.cos(theta), math.sin(theta)
+        kappa[0], kappa[1], kappa[2], kappa[3] = c, s, speed * c, speed * s
+        return kappa.dot(S.dot(v).reshape(4, -1))  # ndarray.dot: less dispatch than @ on arrays this small
 
     @staticmethod
     def _forces(pb, pv, speed, e, aK, bK, aC, bC):

@@ -112,10 +112,14 @@ class Torque:
     load_quadratic: float = 0.0
 
     def acceleration(self, speed):
-        friction = friction_torque(self.load_torque, speed, self.torque)
-        return (
-            self.torque - friction - self.load_viscous * speed - self.load_quadratic * speed * np.abs(speed)
-        ) / self.polar_inertia
+        # A load term whose coefficient is 0 is ±0 for a finite Ω: left out, the same numbers.
+        net = self.torque
+        if self.load_torque != 0.0:
+            net = net - friction_torque(self.load_torque, speed, self.torque)
+        net = net - self.load_viscous * speed
+        if self.load_quadratic != 0.0:
+            net = net - self.load_quadratic * speed * np.abs(speed)
+        return net / self.polar_inertia
 
     def _rk4(self, theta, speed, h):
         f = self.acceleration
@@ -162,27 +166,70 @@ class Torque:
     def advance(self, speed: float, h: float, m: int = 1) -> tuple[float, float]:
         """(Ω, Δθ) after h from Ω: m sub-steps of RK4 through the Gauss points (as the step maps).
 
-        The same arithmetic as :meth:`gauss_points` on Python floats (one speed: no arrays).
+        The same sub-steps as :meth:`gauss_points` on Python floats (one speed: no arrays); for a
+        linear load (T_0 = c_2 = 0) as an affine map of Ω (equal to round-off).
         """
         T, Ip, T0, c1, c2 = self.torque, self.polar_inertia, self.load_torque, self.load_viscous, self.load_quadratic
+        if T0 == 0.0 and c2 == 0.0:
+            # A linear load: the RK4 sub-steps are an affine map of Ω, its coefficients made once per (drive, h, m).
+            hit = self.__dict__.get("_linear")  # the last (h, m) (a frozen dataclass: kept out of its fields)
+            if hit is None or hit[0] != h or hit[1] != m:
+                hit = self.__dict__["_linear"] = (h, m, *_linear_spin(T, Ip, c1, float(h), int(m)))
+            _, _, a, b, c, d = hit
+            w = float(speed)
+            return a * w + b, c * w + d
+        rest = min(max(T, -T0), T0)  # friction_torque at rest, inlined (T0 sign Ω when spinning)
 
-        def f(w):
-            friction = T0 if w > 0 else (-T0 if w < 0 else min(max(T, -T0), T0))  # friction_torque, inlined
-            return (T - friction - c1 * w - c2 * w * abs(w)) / Ip
+        def f(u):
+            return (T - (T0 if u > 0 else (-T0 if u < 0 else rest)) - c1 * u - c2 * u * abs(u)) / Ip
 
         hs = h / m
         marks = (0.0, _GAUSS[0] * hs, _GAUSS[1] * hs, hs)
+        steps = (marks[1] - marks[0], marks[2] - marks[1], marks[3] - marks[2])
         w, th = float(speed), 0.0
         for _ in range(m):
-            for lo, hi in zip(marks[:-1], marks[1:]):
-                d = hi - lo
+            for d in steps:
                 k1 = f(w)
-                k2 = f(w + 0.5 * d * k1)
-                k3 = f(w + 0.5 * d * k2)
-                k4 = f(w + d * k3)
-                th += d / 6.0 * (w + 2 * (w + 0.5 * d * k1) + 2 * (w + 0.5 * d * k2) + (w + d * k3))
+                w1 = w + 0.5 * d * k1
+                k2 = f(w1)
+                w2 = w + 0.5 * d * k2
+                k3 = f(w2)
+                w3 = w + d * k3
+                k4 = f(w3)
+                th += d / 6.0 * (w + 2 * w1 + 2 * w2 + w3)
                 w += d / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
         return w, th
+
+
+def _linear_spin(torque: float, polar_inertia: float, viscous: float, h: float, m: int) -> tuple[float, float, float, float]:
+    """(a, b, c, d) with Ω(h) = a Ω + b, Δθ = c Ω + d: :meth:`Torque.advance` for Ip Ω̇ = T − c_1 Ω.
+
+    The same RK4 sub-steps through the Gauss points, carried out on affine functions of the
+    start speed (pairs (coefficient of Ω, constant)), so that a step is two products.
+    """
+
+    def f(u):
+        return (-viscous * u[0] / polar_inertia, (torque - viscous * u[1]) / polar_inertia)
+
+    def plus(u, k, scale):  # u + scale k
+        return (u[0] + scale * k[0], u[1] + scale * k[1])
+
+    hs = h / m
+    marks = (0.0, _GAUSS[0] * hs, _GAUSS[1] * hs, hs)
+    w, th = (1.0, 0.0), (0.0, 0.0)
+    for _ in range(m):
+        for lo, hi in zip(marks[:-1], marks[1:]):
+            d = hi - lo
+            k1 = f(w)
+            w1 = plus(w, k1, 0.5 * d)
+            k2 = f(w1)
+            w2 = plus(w, k2, 0.5 * d)
+            k3 = f(w2)
+            w3 = plus(w, k3, d)
+            k4 = f(w3)
+            th = tuple(th[i] + d / 6.0 * (w[i] + 2 * w1[i] + 2 * w2[i] + w3[i]) for i in range(2))
+            w = tuple(w[i] + d / 6.0 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]) for i in range(2))
+    return w[0], w[1], th[0], th[1]
 
 
 # -- the augmented system ------------------------------------------------------------------
@@ -622,6 +669,7 @@ class SpeedInterpolated:
         dropped = np.cumsum(sizes[::-1])[::-1]  # dropped[i] = Σ_{j ≥ i} |C_j|
         keep = max(2, int(np.argmax(dropped <= 0.25 * tol)) if np.any(dropped <= 0.25 * tol) else C.shape[0])
         self.terms = keep
+        self._kept = self._orders[:keep].copy()
         self.substeps = m
         self.lo, self.hi, self.mid, self.rad = lo, hi, mid, rad
         self.C = C[:keep]
@@ -640,8 +688,8 @@ class SpeedInterpolated:
     def step_folded(self, B: np.ndarray, v: np.ndarray, speed: float) -> np.ndarray:
         """x_{k+1} from v = (x_k, 1, cos θ_k, sin θ_k) with B = :func:`fold` (self.B, g_c, g_s)."""
         s = (speed - self.mid) / self.rad
-        t = np.cos(self._orders[: self.terms] * math.acos(-1.0 if s < -1.0 else (1.0 if s > 1.0 else s)))
-        return t @ (B @ v).reshape(self.terms, -1)
+        t = np.cos(self._kept * math.acos(-1.0 if s < -1.0 else (1.0 if s > 1.0 else s)))
+        return t.dot(B.dot(v).reshape(self.terms, -1))  # ndarray.dot: less dispatch than @ on arrays this small
 
     def run(self, x: np.ndarray, speeds: np.ndarray, loads: np.ndarray, chunk: int = 256) -> np.ndarray:
         """States after each of k steps from x: rows x_1 .. x_k (k, 2n).
