@@ -121,6 +121,22 @@ class Torque:
             net = net - self.load_quadratic * speed * np.abs(speed)
         return net / self.polar_inertia
 
+    @property
+    def linear(self) -> bool:
+        """True for a linear load (T_0 = c_2 = 0): the RK4 spin is then an affine map of the start speed."""
+        return self.load_torque == 0.0 and self.load_quadratic == 0.0
+
+    def _linear(self, h: float, m: int) -> _LinearSpin:
+        """The affine RK4 spin of (h, m) for a linear load, kept per (h, m) (a frozen dataclass: outside its fields)."""
+        cache = self.__dict__.setdefault("_affine", {})
+        key = (float(h), int(m))
+        hit = cache.get(key)
+        if hit is None:
+            if len(cache) > 32:  # e.g. the bisection of crossing_map: many lengths, each used once
+                cache.clear()
+            hit = cache[key] = _linear_spin(self.torque, self.polar_inertia, self.load_viscous, *key)
+        return hit
+
     def _rk4(self, theta, speed, h):
         f = self.acceleration
         k1 = f(speed)
@@ -132,6 +148,11 @@ class Torque:
 
     def gauss_points(self, speeds: np.ndarray, h: float, m: int):
         """As :meth:`Ramp.gauss_points`; the spin by classical RK4 through the Gauss points of each sub-step."""
+        if self.linear:
+            lin = self._linear(h, m)
+            speeds = np.asarray(speeds, dtype=float)
+            om = lin.gauss[0] * speeds[:, None, None] + lin.gauss[1]
+            return om, self.acceleration(om), lin.end[0] * speeds + lin.end[1], lin.angle[0] * speeds + lin.angle[1]
         hs = h / m
         marks = (0.0, _GAUSS[0] * hs, _GAUSS[1] * hs, hs)
         om = np.empty((speeds.size, m, 2))
@@ -146,6 +167,9 @@ class Torque:
 
     def starts(self, speeds: np.ndarray, h: float, m: int) -> np.ndarray:
         """Speed at the start of each of m sub-steps, by the same RK4 as :meth:`gauss_points`: (k, m)."""
+        if self.linear:
+            lin = self._linear(h, m)
+            return lin.starts[0] * np.asarray(speeds, dtype=float).reshape(-1, 1) + lin.starts[1]
         hs = h / m
         marks = (0.0, _GAUSS[0] * hs, _GAUSS[1] * hs, hs)
         out = np.empty((np.size(speeds), m))
@@ -170,14 +194,10 @@ class Torque:
         linear load (T_0 = c_2 = 0) as an affine map of Ω (equal to round-off).
         """
         T, Ip, T0, c1, c2 = self.torque, self.polar_inertia, self.load_torque, self.load_viscous, self.load_quadratic
-        if T0 == 0.0 and c2 == 0.0:
-            # A linear load: the RK4 sub-steps are an affine map of Ω, its coefficients made once per (drive, h, m).
-            hit = self.__dict__.get("_linear")  # the last (h, m) (a frozen dataclass: kept out of its fields)
-            if hit is None or hit[0] != h or hit[1] != m:
-                hit = self.__dict__["_linear"] = (h, m, *_linear_spin(T, Ip, c1, float(h), int(m)))
-            _, _, a, b, c, d = hit
+        if self.linear:
+            lin = self._linear(h, m)
             w = float(speed)
-            return a * w + b, c * w + d
+            return lin.end_scalar[0] * w + lin.end_scalar[1], lin.angle_scalar[0] * w + lin.angle_scalar[1]
         rest = min(max(T, -T0), T0)  # friction_torque at rest, inlined (T0 sign Ω when spinning)
 
         def f(u):
@@ -201,11 +221,24 @@ class Torque:
         return w, th
 
 
-def _linear_spin(torque: float, polar_inertia: float, viscous: float, h: float, m: int) -> tuple[float, float, float, float]:
-    """(a, b, c, d) with Ω(h) = a Ω + b, Δθ = c Ω + d: :meth:`Torque.advance` for Ip Ω̇ = T − c_1 Ω.
+@dataclass(frozen=True)
+class _LinearSpin:
+    """Pairs (coefficient of Ω_k, constant) of the spin of :meth:`Torque.gauss_points` for Ip Ω̇ = T − c_1 Ω."""
 
-    The same RK4 sub-steps through the Gauss points, carried out on affine functions of the
-    start speed (pairs (coefficient of Ω, constant)), so that a step is two products.
+    starts: tuple[np.ndarray, np.ndarray]  # (m,): the speed at each sub-step's start
+    gauss: tuple[np.ndarray, np.ndarray]  # (m, 2): at the Gauss points
+    end: tuple[float, float]  # Ω after h
+    angle: tuple[float, float]  # Δθ over h
+    end_scalar: tuple[float, float]
+    angle_scalar: tuple[float, float]
+
+
+def _linear_spin(torque: float, polar_inertia: float, viscous: float, h: float, m: int) -> _LinearSpin:
+    """The RK4 sub-steps of :meth:`Torque.gauss_points` for a linear load, on affine functions of Ω_k.
+
+    With Ip Ω̇ = T − c_1 Ω every RK4 stage is affine in the start speed, so the stages are
+    carried out once on pairs (coefficient of Ω_k, constant): the same arithmetic as on the
+    speeds themselves up to round-off, and a step's spin is then one product and one sum.
     """
 
     def f(u):
@@ -217,8 +250,10 @@ def _linear_spin(torque: float, polar_inertia: float, viscous: float, h: float, 
     hs = h / m
     marks = (0.0, _GAUSS[0] * hs, _GAUSS[1] * hs, hs)
     w, th = (1.0, 0.0), (0.0, 0.0)
-    for _ in range(m):
-        for lo, hi in zip(marks[:-1], marks[1:]):
+    starts, gauss = np.empty((2, m)), np.empty((2, m, 2))
+    for j in range(m):
+        starts[:, j] = w
+        for g, (lo, hi) in enumerate(zip(marks[:-1], marks[1:])):
             d = hi - lo
             k1 = f(w)
             w1 = plus(w, k1, 0.5 * d)
@@ -229,7 +264,11 @@ def _linear_spin(torque: float, polar_inertia: float, viscous: float, h: float, 
             k4 = f(w3)
             th = tuple(th[i] + d / 6.0 * (w[i] + 2 * w1[i] + 2 * w2[i] + w3[i]) for i in range(2))
             w = tuple(w[i] + d / 6.0 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]) for i in range(2))
-    return w[0], w[1], th[0], th[1]
+            if g < 2:
+                gauss[:, j, g] = w
+    return _LinearSpin(
+        (starts[0], starts[1]), (gauss[0], gauss[1]), w, th, (float(w[0]), float(w[1])), (float(th[0]), float(th[1]))
+    )
 
 
 # -- the augmented system ------------------------------------------------------------------
