@@ -10,11 +10,14 @@ accuracy; the bound 1e-6 relative (to each channel's range) is the issue's.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 import scipy.linalg
 
 from rotorsim.assembly import assemble
+from rotorsim.elements.bearing import Bearing
 from rotorsim.profiles import SpeedTable, TorqueDrive
 from rotorsim.scenario import load
 from rotorsim.simulate import Force, Loads, SolverSettings, simulate
@@ -84,6 +87,37 @@ def test_fast_outputs_equal_the_recorder(rotor):
     fast, slow = st.outputs(), st.recorded_outputs()
     for key in ("y", "z", "bearing_fy", "bearing_fz"):
         np.testing.assert_allclose(fast[key], slow[key], rtol=1e-13, atol=1e-13 * np.abs(slow[key]).max())
+
+
+@pytest.mark.parametrize("bearings", ["isotropic", "anisotropic"])
+@pytest.mark.parametrize("modes", [6, 0])
+def test_stacked_outputs_equal_the_recorder(rotor, bearings, modes):
+    """outputs() of speed-independent bearings takes one real stacked map (OutputMap.stacked); the
+    reference is the recorder's complex formulas (OutputMap.record: rotation e^{jθ} and
+    f = −(a_K q_s + b_K q̄_s + a_C v_s + b_C v̄_s) per bearing), with a force input held and
+    anisotropic, cross-coupled bearings (b_K, b_C ≠ 0: the stepper integrates those with
+    solve_ivp, the outputs take the same map).  Round-off bound: 1e-13 of each channel's size.
+    """
+    sc, system = rotor
+    if bearings == "anisotropic":
+        b = sc.rotor.bearings
+        aniso = (
+            Bearing(b[0].node, kyy=0.33e8, kzz=0.5e8, kyz=3e6, kzy=-1e6, cyy=1800.0, czz=2500.0, cyz=200.0, czy=-500.0),
+            *b[1:],
+        )
+        system = assemble(dataclasses.replace(sc.rotor, bearings=aniso))
+    loads = Loads(gravity=sc.gravity, forces=(Force(4),))
+    st = RotorStepper(system, modes=modes, loads=loads, drive="torque", sensor_nodes=NODES, load_viscous=1.0)
+    st.reset(150.0, 0.3, drive_torque=900.0)
+    st.set_force(4, 120.0, -60.0)
+    for _ in range(8 if bearings == "isotropic" else 2):
+        st.step(DT, drive_torque=900.0)
+        assert st._output_map().coords is st.model.coords
+        fast, slow = st.outputs(), st.recorded_outputs()
+        for key in ("y", "z", "bearing_fy", "bearing_fz"):
+            np.testing.assert_allclose(fast[key], slow[key], rtol=1e-13, atol=1e-13 * np.abs(slow[key]).max())
+    stacked = [hit[2] for key, hit in st._folded.items() if key is not None and key[0] == "outputs"]
+    assert stacked and all(S is not None for S in stacked)  # the stacked map was the one used
 
 
 def test_state_restore_reproduces_a_step_exactly(rotor):
