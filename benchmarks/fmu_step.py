@@ -7,7 +7,9 @@ For the general rotor (fmu/scenarios/general_rotor_runup.toml), full (r = 0) and
 exact transition), a kinematic ramp and the torque drive (Ω̇ ≠ 0: Magnus sub-steps).
 Each cell is the median of ``--repeats`` runs of ``--steps`` steps of 1 ms:
 
-* direct: RotorStepper.step + outputs() in this process;
+* direct: RotorStepper.step + outputs() in this process, a new stepper per run (its first
+  direct step and speed fit are in the time); also after 20 untimed steps of the same
+  stepper (without them; a reduced model's basis refreshes and their refits stay in);
 * FMU: FMPy's FMU2Slave, per step one setReal of the drive input, doStep, one getReal
   of every output (12 values), the way an importer uses it;
 * solve_ivp: the stepper's previous per-step solve_ivp call (method="solve_ivp").
@@ -37,7 +39,8 @@ DRIVES = {
 }
 
 
-def direct(system, sc, modes, drive, profile, steps, method="exact"):
+def direct(system, sc, modes, drive, profile, steps, method="exact", warm=0):
+    """Wall time per step of ``steps`` steps of a new stepper, after ``warm`` untimed steps of the same one."""
     from rotorsim.simulate import Force, Loads
     from rotorsim.stepper import RotorStepper
 
@@ -51,8 +54,9 @@ def direct(system, sc, modes, drive, profile, steps, method="exact"):
         method=method,
     )
     st.reset(200.0 if drive == "kinematic" else 100.0, drive_torque=1200.0)
-    t0 = time.perf_counter()
-    for k in range(steps):
+    for k in range(warm + steps):
+        if k == warm:
+            t0 = time.perf_counter()
         if drive == "torque":
             st.step(H, drive_torque=1200.0)
         else:
@@ -124,6 +128,9 @@ def main(argv=None) -> int:
                 steps = args.steps if modes else max(200, args.steps // 4)
                 direct(system, sc, modes, drive, profile, 20)  # warm-up: imports, first fits
                 d = statistics.median(direct(system, sc, modes, drive, profile, steps) for _ in range(args.repeats))
+                # The same after 20 untimed steps of the same stepper: without its first direct step and fit
+                # (the basis refreshes of a reduced model stay in).
+                w = statistics.median(direct(system, sc, modes, drive, profile, steps, warm=20) for _ in range(args.repeats))
                 f = None
                 if not args.direct_only:
                     fmu, md, unzipped = fmus[drive]
@@ -132,14 +139,19 @@ def main(argv=None) -> int:
                 s = statistics.median(
                     direct(system, sc, modes, drive, profile, ivp_steps, "solve_ivp") for _ in range(max(1, args.repeats // 2))
                 )
-                rows.append((modes, name, d, f, s))
+                rows.append((modes, name, d, f, s, w))
                 shown = "" if f is None else f", FMU {f * 1e6:.0f} us"
-                print(f"r={modes} {name}: direct {d * 1e6:.0f} us{shown}, solve_ivp {s * 1e6:.0f} us", flush=True)
+                print(
+                    f"r={modes} {name}: direct {d * 1e6:.0f} us (after the first fit {w * 1e6:.0f} us){shown}, "
+                    f"solve_ivp {s * 1e6:.0f} us",
+                    flush=True,
+                )
     record = {
         "scenario": str(SCENARIO.relative_to(ROOT)),
         "steps": args.steps,
         "repeats": args.repeats,
-        "timer": "time.perf_counter, wall per 1 ms step incl. outputs(), median of the repeats",
+        "timer": "time.perf_counter, wall per 1 ms step incl. outputs(), median of the repeats; direct_us: a new "
+        "stepper (its first direct step and fit included), direct_after_first_fit_us: after 20 untimed steps",
         "load_average": os.getloadavg(),
         "rows": [
             {
@@ -147,10 +159,11 @@ def main(argv=None) -> int:
                 "drive": name,
                 "direct_us": d * 1e6,
                 "real_time_factor_direct": H / d,
+                "direct_after_first_fit_us": w * 1e6,
                 "fmu_us": None if f is None else f * 1e6,
                 "solve_ivp_us": s * 1e6,
             }
-            for modes, name, d, f, s in rows
+            for modes, name, d, f, s, w in rows
         ],
     }
     args.json.write_text(json.dumps(record, indent=1) + "\n")
@@ -168,7 +181,7 @@ def main(argv=None) -> int:
         "| model | drive | direct stepper (µs) | FMU via FMPy (µs) | FMU overhead (µs) | real-time factor, FMU | solve_ivp per step (µs) |",
         "| --- | --- | ---: | ---: | ---: | ---: | ---: |",
     ]
-    for modes, name, d, f, s in rows:
+    for modes, name, d, f, s, _ in rows:
         model = f"reduced r = {modes}" if modes else "full"
         lines.append(f"| {model} | {name} | {d * 1e6:.0f} | {f * 1e6:.0f} | {(f - d) * 1e6:.0f} | {H / f:.1f}× | {s * 1e6:.0f} |")
     lines += [
