@@ -406,24 +406,28 @@ class Augmented:
         if hit is not None and hit[0] == key:
             return hit[1]
         c, n = self.c, self.n
-        Ks, Ms = 0.5 * (c.K + c.K.T), 0.5 * (c.M + c.M.T)
-        try:
-            lam, Phi = scipy.linalg.eigh(Ks, Ms)
-        except (np.linalg.LinAlgError, ValueError):
-            lam, Phi = np.ones(n), np.linalg.inv(np.linalg.cholesky(Ms)).T
-        w_low = c.lowest_frequency()
-        w = np.maximum(np.sqrt(np.abs(lam)), w_low)
-        Phi_inv = Phi.T @ Ms
-        L = np.zeros((2 * n, 2 * n))
-        L[:n, :n] = Phi_inv
-        L[n:, n:] = Phi_inv / w[:, None]
-        weight = (w_low / w) ** 2
-        R = np.zeros((self.size, self.size))
-        R[:n, :n] = Phi * weight[None, :]
-        R[n : 2 * n, n : 2 * n] = Phi * (w * weight)[None, :]
-        Kr = c.regularized_stiffness()
+        base = self.__dict__.get("_weights_base")
+        if base is None:  # what does not depend on (speed_ref, accel_ref): made once
+            Ks, Ms = 0.5 * (c.K + c.K.T), 0.5 * (c.M + c.M.T)
+            try:
+                lam, Phi = scipy.linalg.eigh(Ks, Ms)
+            except (np.linalg.LinAlgError, ValueError):
+                lam, Phi = np.ones(n), np.linalg.inv(np.linalg.cholesky(Ms)).T
+            w_low = c.lowest_frequency()
+            w = np.maximum(np.sqrt(np.abs(lam)), w_low)
+            Phi_inv = Phi.T @ Ms
+            L = np.zeros((2 * n, 2 * n))
+            L[:n, :n] = Phi_inv
+            L[n:, n:] = Phi_inv / w[:, None]
+            weight = (w_low / w) ** 2
+            R0 = np.zeros((self.size, self.size))
+            R0[:n, :n] = Phi * weight[None, :]
+            R0[n : 2 * n, n : 2 * n] = Phi * (w * weight)[None, :]
+            columns = [c.loads[:, 2], c.loads[:, 3]] + [c.force_P[j] for j in range(c.force_P.shape[0])]
+            base = self.__dict__["_weights_base"] = (L, R0, Phi_inv, c.regularized_stiffness(), columns)
+        L, R0, Phi_inv, Kr, columns = base
+        R = R0.copy()
         u = self.unbalance * (speed_ref**2 * c.loads[:, 0] + abs(accel_ref) * c.loads[:, 1])
-        columns = [c.loads[:, 2], c.loads[:, 3]] + [c.force_P[j] for j in range(c.force_P.shape[0])]
         # Static response of each load, in the displacement units of the rows (modal η).
         static = np.abs(Phi_inv @ np.linalg.solve(Kr, np.column_stack([u] + columns))).max(axis=0)
         static = np.where(static > 0, static, 1.0)
