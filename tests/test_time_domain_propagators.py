@@ -137,7 +137,13 @@ def _inputs(case, steps):
         return "kinematic", [{"speed": w, "acceleration": a} for w, a in zip(speeds, accels)]
     if case == "staircase":
         return "kinematic", [{"speed": 200.0 + 2.0 * (k // 3)} for k in range(steps)]
+    if case == "torque changes every step":  # a PI drive's input: a direct step every step
+        return "torque", [{"speed0": 100.0, "drive_torque": 1100.0 + 300.0 * np.sin(0.3 * k)} for k in range(steps)]
     return "torque", [{"speed0": 100.0, "drive_torque": 900.0 if k < steps // 2 else 1400.0} for k in range(steps)]
+
+
+#: Load models of the torque cases: with a Coulomb part, and linear (T_0 = c_2 = 0: the spin's affine form).
+TORQUE_LOADS = {"friction": {"load_viscous": 1.0, "load_torque": 20.0}, "linear": {"load_viscous": 1.0}}
 
 
 def _check(fast, ref):
@@ -147,12 +153,23 @@ def _check(fast, ref):
     assert _relative(fast["angle"], ref["angle"]) < 1e-10
 
 
-@pytest.mark.parametrize("case", ["held ramp", "changing acceleration", "staircase", "torque changes once"])
-def test_stepper_fast_paths_equal_its_solve_ivp(rotor, case):
+@pytest.mark.parametrize(
+    "case, load",
+    [
+        ("held ramp", None),
+        ("changing acceleration", None),
+        ("staircase", None),
+        ("torque changes once", "friction"),
+        ("torque changes once", "linear"),
+        ("torque changes every step", "friction"),
+        ("torque changes every step", "linear"),
+    ],
+)
+def test_stepper_fast_paths_equal_its_solve_ivp(rotor, case, load):
     """Reduced model (r = 6), 60 steps of 1 ms, against the stepper's per-step solve_ivp (basis refreshes:
     tests/test_fmu_stepper.py)."""
     drive, inputs = _inputs(case, 60)
-    kw = {"load_viscous": 1.0, "load_torque": 20.0} if drive == "torque" else {}
+    kw = TORQUE_LOADS[load] if drive == "torque" else {}
     _check(_stepper(rotor, 6, drive, inputs, "exact", **kw), _stepper(rotor, 6, drive, inputs, "solve_ivp", **kw))
 
 
