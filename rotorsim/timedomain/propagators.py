@@ -112,10 +112,30 @@ class Torque:
     load_quadratic: float = 0.0
 
     def acceleration(self, speed):
-        friction = friction_torque(self.load_torque, speed, self.torque)
-        return (
-            self.torque - friction - self.load_viscous * speed - self.load_quadratic * speed * np.abs(speed)
-        ) / self.polar_inertia
+        # A load term whose coefficient is 0 is ±0 for a finite Ω: left out, the same numbers.
+        net = self.torque
+        if self.load_torque != 0.0:
+            net = net - friction_torque(self.load_torque, speed, self.torque)
+        net = net - self.load_viscous * speed
+        if self.load_quadratic != 0.0:
+            net = net - self.load_quadratic * speed * np.abs(speed)
+        return net / self.polar_inertia
+
+    @property
+    def linear(self) -> bool:
+        """True for a linear load (T_0 = c_2 = 0): the RK4 spin is then an affine map of the start speed."""
+        return self.load_torque == 0.0 and self.load_quadratic == 0.0
+
+    def _linear(self, h: float, m: int) -> _LinearSpin:
+        """The affine RK4 spin of (h, m) for a linear load, kept per (h, m) (a frozen dataclass: outside its fields)."""
+        cache = self.__dict__.setdefault("_affine", {})
+        key = (float(h), int(m))
+        hit = cache.get(key)
+        if hit is None:
+            if len(cache) > 32:  # e.g. the bisection of crossing_map: many lengths, each used once
+                cache.clear()
+            hit = cache[key] = _linear_spin(self.torque, self.polar_inertia, self.load_viscous, *key)
+        return hit
 
     def _rk4(self, theta, speed, h):
         f = self.acceleration
@@ -128,6 +148,11 @@ class Torque:
 
     def gauss_points(self, speeds: np.ndarray, h: float, m: int):
         """As :meth:`Ramp.gauss_points`; the spin by classical RK4 through the Gauss points of each sub-step."""
+        if self.linear:
+            lin = self._linear(h, m)
+            speeds = np.asarray(speeds, dtype=float)
+            om = lin.gauss[0] * speeds[:, None, None] + lin.gauss[1]
+            return om, self.acceleration(om), lin.end[0] * speeds + lin.end[1], lin.angle[0] * speeds + lin.angle[1]
         hs = h / m
         marks = (0.0, _GAUSS[0] * hs, _GAUSS[1] * hs, hs)
         om = np.empty((speeds.size, m, 2))
@@ -142,6 +167,9 @@ class Torque:
 
     def starts(self, speeds: np.ndarray, h: float, m: int) -> np.ndarray:
         """Speed at the start of each of m sub-steps, by the same RK4 as :meth:`gauss_points`: (k, m)."""
+        if self.linear:
+            lin = self._linear(h, m)
+            return lin.starts[0] * np.asarray(speeds, dtype=float).reshape(-1, 1) + lin.starts[1]
         hs = h / m
         marks = (0.0, _GAUSS[0] * hs, _GAUSS[1] * hs, hs)
         out = np.empty((np.size(speeds), m))
@@ -162,27 +190,85 @@ class Torque:
     def advance(self, speed: float, h: float, m: int = 1) -> tuple[float, float]:
         """(Ω, Δθ) after h from Ω: m sub-steps of RK4 through the Gauss points (as the step maps).
 
-        The same arithmetic as :meth:`gauss_points` on Python floats (one speed: no arrays).
+        The same sub-steps as :meth:`gauss_points` on Python floats (one speed: no arrays); for a
+        linear load (T_0 = c_2 = 0) as an affine map of Ω (equal to round-off).
         """
         T, Ip, T0, c1, c2 = self.torque, self.polar_inertia, self.load_torque, self.load_viscous, self.load_quadratic
+        if self.linear:
+            lin = self._linear(h, m)
+            w = float(speed)
+            return lin.end_scalar[0] * w + lin.end_scalar[1], lin.angle_scalar[0] * w + lin.angle_scalar[1]
+        rest = min(max(T, -T0), T0)  # friction_torque at rest, inlined (T0 sign Ω when spinning)
 
-        def f(w):
-            friction = T0 if w > 0 else (-T0 if w < 0 else min(max(T, -T0), T0))  # friction_torque, inlined
-            return (T - friction - c1 * w - c2 * w * abs(w)) / Ip
+        def f(u):
+            return (T - (T0 if u > 0 else (-T0 if u < 0 else rest)) - c1 * u - c2 * u * abs(u)) / Ip
 
         hs = h / m
         marks = (0.0, _GAUSS[0] * hs, _GAUSS[1] * hs, hs)
+        steps = (marks[1] - marks[0], marks[2] - marks[1], marks[3] - marks[2])
         w, th = float(speed), 0.0
         for _ in range(m):
-            for lo, hi in zip(marks[:-1], marks[1:]):
-                d = hi - lo
+            for d in steps:
                 k1 = f(w)
-                k2 = f(w + 0.5 * d * k1)
-                k3 = f(w + 0.5 * d * k2)
-                k4 = f(w + d * k3)
-                th += d / 6.0 * (w + 2 * (w + 0.5 * d * k1) + 2 * (w + 0.5 * d * k2) + (w + d * k3))
+                w1 = w + 0.5 * d * k1
+                k2 = f(w1)
+                w2 = w + 0.5 * d * k2
+                k3 = f(w2)
+                w3 = w + d * k3
+                k4 = f(w3)
+                th += d / 6.0 * (w + 2 * w1 + 2 * w2 + w3)
                 w += d / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
         return w, th
+
+
+@dataclass(frozen=True)
+class _LinearSpin:
+    """Pairs (coefficient of Ω_k, constant) of the spin of :meth:`Torque.gauss_points` for Ip Ω̇ = T − c_1 Ω."""
+
+    starts: tuple[np.ndarray, np.ndarray]  # (m,): the speed at each sub-step's start
+    gauss: tuple[np.ndarray, np.ndarray]  # (m, 2): at the Gauss points
+    end: tuple[float, float]  # Ω after h
+    angle: tuple[float, float]  # Δθ over h
+    end_scalar: tuple[float, float]
+    angle_scalar: tuple[float, float]
+
+
+def _linear_spin(torque: float, polar_inertia: float, viscous: float, h: float, m: int) -> _LinearSpin:
+    """The RK4 sub-steps of :meth:`Torque.gauss_points` for a linear load, on affine functions of Ω_k.
+
+    With Ip Ω̇ = T − c_1 Ω every RK4 stage is affine in the start speed, so the stages are
+    carried out once on pairs (coefficient of Ω_k, constant): the same arithmetic as on the
+    speeds themselves up to round-off, and a step's spin is then one product and one sum.
+    """
+
+    def f(u):
+        return (-viscous * u[0] / polar_inertia, (torque - viscous * u[1]) / polar_inertia)
+
+    def plus(u, k, scale):  # u + scale k
+        return (u[0] + scale * k[0], u[1] + scale * k[1])
+
+    hs = h / m
+    marks = (0.0, _GAUSS[0] * hs, _GAUSS[1] * hs, hs)
+    w, th = (1.0, 0.0), (0.0, 0.0)
+    starts, gauss = np.empty((2, m)), np.empty((2, m, 2))
+    for j in range(m):
+        starts[:, j] = w
+        for g, (lo, hi) in enumerate(zip(marks[:-1], marks[1:])):
+            d = hi - lo
+            k1 = f(w)
+            w1 = plus(w, k1, 0.5 * d)
+            k2 = f(w1)
+            w2 = plus(w, k2, 0.5 * d)
+            k3 = f(w2)
+            w3 = plus(w, k3, d)
+            k4 = f(w3)
+            th = tuple(th[i] + d / 6.0 * (w[i] + 2 * w1[i] + 2 * w2[i] + w3[i]) for i in range(2))
+            w = tuple(w[i] + d / 6.0 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]) for i in range(2))
+            if g < 2:
+                gauss[:, j, g] = w
+    return _LinearSpin(
+        (starts[0], starts[1]), (gauss[0], gauss[1]), w, th, (float(w[0]), float(w[1])), (float(th[0]), float(th[1]))
+    )
 
 
 # -- the augmented system ------------------------------------------------------------------
@@ -320,24 +406,28 @@ class Augmented:
         if hit is not None and hit[0] == key:
             return hit[1]
         c, n = self.c, self.n
-        Ks, Ms = 0.5 * (c.K + c.K.T), 0.5 * (c.M + c.M.T)
-        try:
-            lam, Phi = scipy.linalg.eigh(Ks, Ms)
-        except (np.linalg.LinAlgError, ValueError):
-            lam, Phi = np.ones(n), np.linalg.inv(np.linalg.cholesky(Ms)).T
-        w_low = c.lowest_frequency()
-        w = np.maximum(np.sqrt(np.abs(lam)), w_low)
-        Phi_inv = Phi.T @ Ms
-        L = np.zeros((2 * n, 2 * n))
-        L[:n, :n] = Phi_inv
-        L[n:, n:] = Phi_inv / w[:, None]
-        weight = (w_low / w) ** 2
-        R = np.zeros((self.size, self.size))
-        R[:n, :n] = Phi * weight[None, :]
-        R[n : 2 * n, n : 2 * n] = Phi * (w * weight)[None, :]
-        Kr = c.regularized_stiffness()
+        base = self.__dict__.get("_weights_base")
+        if base is None:  # what does not depend on (speed_ref, accel_ref): made once
+            Ks, Ms = 0.5 * (c.K + c.K.T), 0.5 * (c.M + c.M.T)
+            try:
+                lam, Phi = scipy.linalg.eigh(Ks, Ms)
+            except (np.linalg.LinAlgError, ValueError):
+                lam, Phi = np.ones(n), np.linalg.inv(np.linalg.cholesky(Ms)).T
+            w_low = c.lowest_frequency()
+            w = np.maximum(np.sqrt(np.abs(lam)), w_low)
+            Phi_inv = Phi.T @ Ms
+            L = np.zeros((2 * n, 2 * n))
+            L[:n, :n] = Phi_inv
+            L[n:, n:] = Phi_inv / w[:, None]
+            weight = (w_low / w) ** 2
+            R0 = np.zeros((self.size, self.size))
+            R0[:n, :n] = Phi * weight[None, :]
+            R0[n : 2 * n, n : 2 * n] = Phi * (w * weight)[None, :]
+            columns = [c.loads[:, 2], c.loads[:, 3]] + [c.force_P[j] for j in range(c.force_P.shape[0])]
+            base = self.__dict__["_weights_base"] = (L, R0, Phi_inv, c.regularized_stiffness(), columns)
+        L, R0, Phi_inv, Kr, columns = base
+        R = R0.copy()
         u = self.unbalance * (speed_ref**2 * c.loads[:, 0] + abs(accel_ref) * c.loads[:, 1])
-        columns = [c.loads[:, 2], c.loads[:, 3]] + [c.force_P[j] for j in range(c.force_P.shape[0])]
         # Static response of each load, in the displacement units of the rows (modal η).
         static = np.abs(Phi_inv @ np.linalg.solve(Kr, np.column_stack([u] + columns))).max(axis=0)
         static = np.where(static > 0, static, 1.0)
@@ -622,6 +712,7 @@ class SpeedInterpolated:
         dropped = np.cumsum(sizes[::-1])[::-1]  # dropped[i] = Σ_{j ≥ i} |C_j|
         keep = max(2, int(np.argmax(dropped <= 0.25 * tol)) if np.any(dropped <= 0.25 * tol) else C.shape[0])
         self.terms = keep
+        self._kept = self._orders[:keep].copy()
         self.substeps = m
         self.lo, self.hi, self.mid, self.rad = lo, hi, mid, rad
         self.C = C[:keep]
@@ -640,8 +731,8 @@ class SpeedInterpolated:
     def step_folded(self, B: np.ndarray, v: np.ndarray, speed: float) -> np.ndarray:
         """x_{k+1} from v = (x_k, 1, cos θ_k, sin θ_k) with B = :func:`fold` (self.B, g_c, g_s)."""
         s = (speed - self.mid) / self.rad
-        t = np.cos(self._orders[: self.terms] * math.acos(-1.0 if s < -1.0 else (1.0 if s > 1.0 else s)))
-        return t @ (B @ v).reshape(self.terms, -1)
+        t = np.cos(self._kept * math.acos(-1.0 if s < -1.0 else (1.0 if s > 1.0 else s)))
+        return t.dot(B.dot(v).reshape(self.terms, -1))  # ndarray.dot: less dispatch than @ on arrays this small
 
     def run(self, x: np.ndarray, speeds: np.ndarray, loads: np.ndarray, chunk: int = 256) -> np.ndarray:
         """States after each of k steps from x: rows x_1 .. x_k (k, 2n).
