@@ -17,6 +17,19 @@ import pytest
 from rotorsim import safeio
 
 
+@pytest.fixture(autouse=True)
+def python_sigint_handler():
+    """The Ctrl-C rules are those of a process with Python's own SIGINT handler (KeyboardInterrupt).
+
+    A test run started in the background by a shell without job control (``cmd &`` in a script)
+    inherits SIGINT ignored (POSIX), and Python then leaves it ignored: there a Ctrl-C rightly
+    raises nothing, which :func:`test_deferred_signals_keep_an_ignored_sigint_ignored` checks.
+    """
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
 def test_an_export_appears_whole_or_not_at_all(tmp_path):
     target = tmp_path / "out.csv"
     with safeio.atomic_output(target) as out:
@@ -127,6 +140,16 @@ def test_deferred_signals_hold_sigint_until_the_block_ends():
             reached.append("the end of the block")  # not cut short
     assert reached == ["the end of the block"]
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def test_deferred_signals_keep_an_ignored_sigint_ignored():
+    """A process that ignores SIGINT (started in the background by a script, under nohup) gets no
+    KeyboardInterrupt from a held one, and keeps ignoring it after the block."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    with safeio.deferred_signals() as caught:
+        os.kill(os.getpid(), signal.SIGINT)
+        assert caught == [signal.SIGINT]
+    assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
 
 
 def test_deferred_signals_give_sigterm_to_its_own_handler():
